@@ -1,0 +1,52 @@
+// A skeleton sequence: frames of 17 key points with fps and labels.
+//
+// Coordinates: `points` is #frames by 34, row f = [x^1, y^1, ..., x^17, y^17].
+// A key point that is missing or below the importer's confidence threshold is
+// NaN in both coordinates, and its `confidence` is 0; present points carry
+// the source's confidence (1 where the source has none). The `space` says
+// what the numbers are:
+//   kWorld:    y up, any unit (`unit` names it, e.g. "cm"), e.g. a BVH
+//              projected orthographically;
+//   kImage:    pixels, y down, origin top-left (`image_width/height` if known);
+//   kTemplate: unified to the template proportion (nnsf.md Eq. 4): y up,
+//              template standing height 1, relative to the pelvis.
+//
+// Thread-safety: a plain value type; no internal synchronization.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+
+#include "core/skeleton/joints.h"
+
+namespace toonstyle {
+
+enum class CoordinateSpace { kWorld = 0, kImage = 1, kTemplate = 2 };
+
+struct SkeletonSequence {
+  std::string character;     // who moves (a style), may be empty
+  std::string motion_class;  // what motion (a content), may be empty
+  double fps = 30.0;
+  CoordinateSpace space = CoordinateSpace::kWorld;
+  std::string unit;          // free text, e.g. "cm", "px", "template"
+  int image_width = 0;       // kImage only; 0 when unknown
+  int image_height = 0;
+  Eigen::MatrixXd points;      // #frames by 34
+  Eigen::MatrixXd confidence;  // #frames by 17, in [0, 1]
+
+  int num_frames() const { return static_cast<int>(points.rows()); }
+  // Position of joint j in frame f (NaN when missing).
+  Eigen::Vector2d at(int f, int j) const {
+    return {points(f, 2 * j), points(f, 2 * j + 1)};
+  }
+  void set(int f, int j, const Eigen::Vector2d& p) {
+    points(f, 2 * j) = p.x();
+    points(f, 2 * j + 1) = p.y();
+  }
+  // Resizes to n frames, every point missing (NaN, confidence 0).
+  void Resize(int n);
+};
+
+std::string_view CoordinateSpaceName(CoordinateSpace s);
+
+}  // namespace toonstyle
