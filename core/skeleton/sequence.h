@@ -16,6 +16,9 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <string_view>
+
+#include "absl/status/status.h"
 
 #include "core/skeleton/joints.h"
 
@@ -47,6 +50,29 @@ struct SkeletonSequence {
   void Resize(int n);
 };
 
+// "world", "image" or "template" (the names used by the file formats).
 std::string_view CoordinateSpaceName(CoordinateSpace s);
+// Inverse of CoordinateSpaceName; InvalidArgument for any other text.
+absl::Status ParseCoordinateSpace(std::string_view name, CoordinateSpace* out);
+
+// Upper bounds on what a sequence may hold; larger values mean corrupt input.
+inline constexpr int kMaxSequenceFrames = 10'000'000;
+inline constexpr double kMaxFps = 1000.0;
+inline constexpr int kMaxImageSide = 1'000'000;
+
+// Checks the invariants every consumer relies on: points #frames by 34 and
+// confidence #frames by 17; 0 < fps <= kMaxFps, finite; #frames <=
+// kMaxSequenceFrames; image size in [0, kMaxImageSide]; every point has both
+// coordinates finite or both NaN; confidence in [0, 1] and 0 exactly where the
+// point is NaN (a present point has confidence > 0). The message names the
+// first offending frame and joint.
+absl::Status ValidateSequence(const SkeletonSequence& seq);
+
+// True when no point is missing (no NaN coordinate). Assumes valid shapes.
+bool IsComplete(const SkeletonSequence& seq);
+
+// OkStatus when IsComplete, else InvalidArgument naming the first missing
+// frame and joint (e.g. for algorithms that cannot handle gaps).
+absl::Status RequireComplete(const SkeletonSequence& seq);
 
 }  // namespace toonstyle

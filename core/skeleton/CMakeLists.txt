@@ -1,0 +1,15 @@
+toonstyle_add_library(skeleton
+  SOURCES
+    sequence.cc
+    sequence_io.cc
+    sequence_csv.cc
+    proportion.cc
+    unify.cc
+    feature_map.cc
+  PUBLIC_DEPS
+    Eigen3::Eigen
+    absl::status
+    absl::statusor
+    absl::strings
+    absl::str_format
+    nlohmann_json::nlohmann_json)
