@@ -1,0 +1,21 @@
+# toonstyle::io: importers from BVH, COCO/OpenPose keypoints and
+# AnimatedDrawings char_cfg.yaml to SkeletonSequence.
+set(_io_skeleton_dep)
+if(TARGET toonstyle::skeleton)
+  set(_io_skeleton_dep toonstyle::skeleton)
+endif()
+toonstyle_add_library(io
+  SOURCES
+    bvh.cc
+    bvh_import.cc
+    char_cfg.cc
+    keypoints.cc
+  PUBLIC_DEPS
+    ${_io_skeleton_dep}
+    Eigen3::Eigen
+    absl::status
+    absl::statusor
+    absl::strings
+  PRIVATE_DEPS
+    nlohmann_json::nlohmann_json
+    yaml-cpp)
