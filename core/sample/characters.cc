@@ -26,7 +26,7 @@ SampleCharacterTraits Slouch() {
   c.thigh = 43; c.shin = 41; c.spine = 27; c.chest = 29; c.neck = 11;
   c.head = 14; c.upper_arm = 33; c.forearm = 30; c.hip_offset = 7.5;
   c.shoulder_offset = 9;
-  c.lean = 0.18; c.slouch = 0.32; c.head_tilt = 0.3; c.arm_rest = 0.18;
+  c.lean = 0.18; c.slouch = 0.3; c.head_tilt = 0.2; c.arm_rest = 0.18;
   c.arm_swing = 0.6; c.knee_lift = 0.7; c.stride = 0.8; c.jump_height = 0.6;
   c.bounce = 0.5; c.tempo = 0.75;
   return c;
@@ -109,7 +109,12 @@ std::array<double, kNumBones> BoneLengths(const SampleCharacterTraits& c) {
   by_joint[Index(Joint::kSpine)] = c.spine;
   by_joint[Index(Joint::kThorax)] = c.chest;
   by_joint[Index(Joint::kNeck)] = c.neck;
-  by_joint[Index(Joint::kHead)] = c.head;
+  // The generator keeps neck and head collinear, so whichever joint is the
+  // head's parent the distance is fixed.
+  by_joint[Index(Joint::kHead)] =
+      kJointParents[Index(Joint::kHead)] == Index(Joint::kNeck)
+          ? c.head
+          : c.neck + c.head;
   by_joint[Index(Joint::kLShoulder)] = c.shoulder_offset;
   by_joint[Index(Joint::kRShoulder)] = c.shoulder_offset;
   by_joint[Index(Joint::kLElbow)] = c.upper_arm;

@@ -58,10 +58,12 @@ std::array<Vector2d, kNumJoints> Kinematics(const SampleCharacterTraits& c,
   const double chest = p.trunk + p.chest;
   j[Index(Joint::kSpine)] = o + c.spine * Up(p.trunk);
   j[Index(Joint::kThorax)] = j[Index(Joint::kSpine)] + c.chest * Up(chest);
-  j[Index(Joint::kNeck)] =
-      j[Index(Joint::kThorax)] + c.neck * Up(chest + 0.5 * p.chest);
-  j[Index(Joint::kHead)] =
-      j[Index(Joint::kNeck)] + c.head * Up(chest + 0.5 * p.chest + p.head);
+  // Neck and head are one straight segment (the head tilt turns both), so
+  // thorax-head is as rigid as neck-head: joints.h hangs the head off the
+  // thorax, nnsf.md off the neck, and the lengths stay exact either way.
+  const Vector2d neck_dir = Up(chest + p.head);
+  j[Index(Joint::kNeck)] = j[Index(Joint::kThorax)] + c.neck * neck_dir;
+  j[Index(Joint::kHead)] = j[Index(Joint::kNeck)] + c.head * neck_dir;
   const int shoulders[2] = {Index(Joint::kRShoulder), Index(Joint::kLShoulder)};
   for (int s = 0; s < 2; ++s) {
     const double side = s == 0 ? 1 : -1;
@@ -235,7 +237,7 @@ Pose Kick(const MotionContext& m, double t) {
   const double raise = std::sin(kPi * s);  // 0 -> 1 -> 0
   // Chamber (knee bent) on the way up, extend at the top.
   const double chamber = s < 0.5 ? std::sin(2 * kPi * s) : 0.0;
-  p.thigh[0] += std::min(1.6, 1.25 * c.knee_lift * m.v.amp) * raise;
+  p.thigh[0] += std::min(1.6, (0.7 + 0.6 * c.knee_lift) * m.v.amp) * raise;
   p.knee[0] += 1.2 * chamber;
   p.trunk -= 0.15 * raise;
   p.shoulder[0] += -0.5 * c.arm_swing * raise;
