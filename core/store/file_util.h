@@ -1,0 +1,35 @@
+// Small POSIX file helpers for durable writes (write + fsync) and whole-file
+// reads, shared by the .npy functions and the model repository.
+//
+// Durability model: a file written with WriteFileSynced has its data on disk
+// when the call returns; a directory entry (create/rename) is on disk only
+// after SyncDirectory on its parent. Callers order the two to make renames
+// the single commit point.
+//
+// Thread-safety: no shared state; safe from any thread.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+
+namespace toonstyle::store {
+
+// Creates or truncates `path`, writes `bytes`, fsyncs, closes.
+absl::Status WriteFileSynced(const std::filesystem::path& path,
+                             std::string_view bytes);
+
+// fsync of a directory, making creates/renames inside it durable.
+absl::Status SyncDirectory(const std::filesystem::path& dir);
+
+// The whole file; NotFound when it does not exist.
+absl::StatusOr<std::string> ReadWholeFile(const std::filesystem::path& path);
+
+// `errno` as a status with a message naming `what` and `path`.
+absl::Status ErrnoStatus(int err, std::string_view what,
+                         const std::filesystem::path& path);
+
+}  // namespace toonstyle::store

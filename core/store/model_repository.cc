@@ -1,0 +1,427 @@
+// ModelRepository: temp dir + fsync + rename-without-replace as the commit
+// point; sha256 (OpenSSL) per file so that bit rot or a torn copy is caught
+// at load time instead of producing a silently wrong model.
+#include "core/store/model_repository.h"
+
+#include <openssl/evp.h>
+#include <stdio.h>  // renameat2
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <ctime>
+#include <mutex>
+#include <random>
+#include <set>
+
+#include "absl/strings/escaping.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "core/store/file_util.h"
+#include "core/store/names.h"
+#include "core/store/npy.h"
+#include "core/store/strings.h"
+
+namespace toonstyle::store {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// Process-wide, so that two instances on one root also cooperate.
+std::mutex& WriteMutex() {
+  static std::mutex mu;
+  return mu;
+}
+std::mutex& InFlightMutex() {
+  static std::mutex mu;
+  return mu;
+}
+std::set<fs::path>& InFlight() {  // guarded by InFlightMutex()
+  static std::set<fs::path> s;
+  return s;
+}
+
+std::string Sha256Hex(std::string_view bytes) {
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  EVP_Digest(bytes.data(), bytes.size(), digest, &len, EVP_sha256(), nullptr);
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (unsigned int i = 0; i < len; ++i) {
+    out.push_back(kHex[digest[i] >> 4]);
+    out.push_back(kHex[digest[i] & 0xf]);
+  }
+  return out;
+}
+
+std::string NowIso8601Utc() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+// Fresh entropy per call (not a seeded engine): a fork()ed child would
+// otherwise inherit its parent's engine state and pick the same names.
+std::string RandomHex() {
+  std::random_device rd;
+  const uint64_t r = (uint64_t{rd()} << 32) ^ rd();
+  return absl::StrCat(::getpid(), "-", absl::Hex(r, absl::kZeroPad16));
+}
+
+// 0 or errno. EEXIST/ENOTEMPTY mean `to` exists (someone else's version).
+int RenameNoReplace(const fs::path& from, const fs::path& to) {
+  if (::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(),
+                  RENAME_NOREPLACE) == 0) {
+    return 0;
+  }
+  if (errno != EINVAL && errno != ENOSYS) return errno;
+  // The file system lacks RENAME_NOREPLACE: reserve the name with an
+  // exclusive mkdir, then rename over the (empty) reservation.
+  if (::mkdir(to.c_str(), 0755) != 0) return errno;
+  return ::rename(from.c_str(), to.c_str()) == 0 ? 0 : errno;
+}
+
+// Directory entries as (name, is_directory); NotFound if `dir` is missing.
+absl::StatusOr<std::vector<std::pair<std::string, bool>>> ListDir(
+    const fs::path& dir) {
+  std::error_code ec;
+  std::vector<std::pair<std::string, bool>> out;
+  fs::directory_iterator it(dir, ec);
+  if (ec) return ErrnoStatus(ec.value(), "cannot list", dir);
+  for (; it != fs::directory_iterator(); it.increment(ec)) {
+    if (ec) return ErrnoStatus(ec.value(), "cannot list", dir);
+    std::error_code ec2;
+    out.emplace_back(it->path().filename().string(), it->is_directory(ec2));
+  }
+  if (ec) return ErrnoStatus(ec.value(), "cannot list", dir);
+  return out;
+}
+
+// A committed version's directory name: digits, no leading zero, fits.
+bool ParseVersionName(std::string_view name, int64_t* v) {
+  if (name.empty() || name.size() > 18 || name[0] == '0') return false;
+  int64_t x = 0;
+  for (char c : name) {
+    if (c < '0' || c > '9') return false;
+    x = x * 10 + (c - '0');
+  }
+  *v = x;
+  return true;
+}
+
+absl::Status DataLoss(std::string_view model, int64_t version,
+                      std::string_view what) {
+  return absl::DataLossError(
+      absl::StrCat("model '", Sv(model), "' version ", version, ": ", Sv(what)));
+}
+
+}  // namespace
+
+ModelRepository::ModelRepository(fs::path root, Options options)
+    : root_(std::move(root)), options_(std::move(options)) {}
+
+absl::StatusOr<std::unique_ptr<ModelRepository>> ModelRepository::Open(
+    const fs::path& root) {
+  return Open(root, Options{});
+}
+
+absl::StatusOr<std::unique_ptr<ModelRepository>> ModelRepository::Open(
+    const fs::path& root, Options options) {
+  std::error_code ec;
+  fs::create_directories(root, ec);
+  if (ec) return ErrnoStatus(ec.value(), "cannot create repository root", root);
+  if (!fs::is_directory(root, ec)) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "repository root '", root.string(), "' is not a directory"));
+  }
+  fs::path abs = fs::absolute(root, ec);
+  if (ec) abs = root;
+  return std::unique_ptr<ModelRepository>(
+      new ModelRepository(abs.lexically_normal(), std::move(options)));
+}
+
+absl::StatusOr<int64_t> ModelRepository::WriteVersion(
+    std::string_view model, const json& meta,
+    const std::map<std::string, Eigen::MatrixXd>& matrices) {
+  if (absl::Status st = ValidateName("model name", model); !st.ok()) return st;
+  if (!meta.is_object() && !meta.is_null()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "meta for model '", Sv(model), "' must be a JSON object, got ",
+        meta.type_name()));
+  }
+  for (const auto& [name, m] : matrices) {
+    if (absl::Status st = ValidateName("matrix name", name); !st.ok()) {
+      return st;
+    }
+  }
+  const std::string model_name(model);
+  const fs::path model_dir = root_ / model_name;
+  std::error_code ec;
+  fs::create_directories(model_dir, ec);
+  if (ec) return ErrnoStatus(ec.value(), "cannot create", model_dir);
+
+  const fs::path tmp = model_dir / absl::StrCat(".tmp-", RandomHex());
+  {
+    // Registered before it exists, so RemoveStaleTemp never races it.
+    std::lock_guard<std::mutex> lock(InFlightMutex());
+    InFlight().insert(tmp);
+  }
+  // Whatever happens below (short of a crash), the temp dir goes away.
+  struct Cleanup {
+    fs::path dir;
+    ~Cleanup() {
+      std::error_code e;
+      fs::remove_all(dir, e);
+      std::lock_guard<std::mutex> lock(InFlightMutex());
+      InFlight().erase(dir);
+    }
+  } cleanup{tmp};
+  auto hook = [&](std::string_view stage) {
+    if (options_.fault_injection) options_.fault_injection(stage);
+  };
+  auto write = [&](const fs::path& p, std::string_view bytes) {
+    if (options_.sync) return WriteFileSynced(p, bytes);
+    std::FILE* f = std::fopen(p.c_str(), "wb");
+    if (f == nullptr) return ErrnoStatus(errno, "cannot create", p);
+    const bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
+    return std::fclose(f) == 0 && ok ? absl::OkStatus()
+                                     : ErrnoStatus(errno, "cannot write", p);
+  };
+
+  if (::mkdir(tmp.c_str(), 0755) != 0) {
+    return ErrnoStatus(errno, "cannot create temp dir", tmp);
+  }
+  hook("tmp_created");
+  json files = json::object();
+  for (const auto& [name, m] : matrices) {
+    const std::string file = name + ".npy";
+    const std::string bytes = EncodeNpy(m);
+    if (absl::Status st = write(tmp / file, bytes); !st.ok()) return st;
+    files[file] = {{"sha256", Sha256Hex(bytes)},
+                   {"shape", {m.rows(), m.cols()}},
+                   {"bytes", bytes.size()}};
+    hook(absl::StrCat("file_written:", file));
+  }
+
+  std::lock_guard<std::mutex> lock(WriteMutex());
+  for (int attempt = 0; attempt < 1000; ++attempt) {
+    absl::StatusOr<std::vector<int64_t>> versions = ListVersions(model);
+    if (!versions.ok()) return versions.status();
+    const int64_t v = versions->empty() ? 1 : versions->back() + 1;
+    std::string meta_text;
+    try {
+      json full = meta.is_null() ? json::object() : meta;
+      full["model"] = model_name;
+      full["version"] = v;
+      full["created_at"] = NowIso8601Utc();
+      full["files"] = files;
+      meta_text = full.dump(2) + "\n";
+    } catch (const json::exception& e) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "meta for model '", Sv(model), "' cannot be serialized: ", e.what()));
+    }
+    if (absl::Status st = write(tmp / "meta.json", meta_text); !st.ok()) {
+      return st;
+    }
+    hook("meta_written");
+    if (options_.sync) {
+      if (absl::Status st = SyncDirectory(tmp); !st.ok()) return st;
+    }
+    hook("before_rename");
+    const fs::path target = model_dir / std::to_string(v);
+    const int err = RenameNoReplace(tmp, target);
+    if (err == EEXIST || err == ENOTEMPTY) continue;  // another process won v
+    if (err != 0) return ErrnoStatus(err, "cannot commit version to", target);
+    if (options_.sync) {
+      if (absl::Status st = SyncDirectory(model_dir); !st.ok()) return st;
+    }
+    hook("renamed");
+    return v;
+  }
+  return absl::AbortedError(absl::StrCat(
+      "model '", Sv(model), "': gave up after 1000 version-number collisions"));
+}
+
+absl::StatusOr<ModelRepository::Version> ModelRepository::LoadVerified(
+    const std::string& model, int64_t version) const {
+  const fs::path dir = root_ / model / std::to_string(version);
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    return absl::NotFoundError(
+        absl::StrCat("model '", Sv(model), "' has no version ", version));
+  }
+  absl::StatusOr<json> meta = ReadMeta(model, version);
+  if (!meta.ok()) return meta.status();
+  Version out{model, version, *meta, {}};
+  try {
+    if (!meta->is_object()) return DataLoss(model, version, "meta.json is not an object");
+    if (meta->value("model", std::string()) != model ||
+        meta->value("version", int64_t{-1}) != version) {
+      return DataLoss(model, version,
+                      "meta.json names another model/version (copied?)");
+    }
+    if (!meta->contains("files") || !(*meta)["files"].is_object()) {
+      return DataLoss(model, version, "meta.json has no \"files\" object");
+    }
+    for (const auto& [file, info] : (*meta)["files"].items()) {
+      const std::string stem = file.size() > 4 && file.ends_with(".npy")
+                                   ? file.substr(0, file.size() - 4)
+                                   : std::string();
+      if (!ValidateName("file", stem).ok()) {
+        return DataLoss(model, version, absl::StrCat("meta.json lists a bad "
+                                                     "file name '", file, "'"));
+      }
+      absl::StatusOr<std::string> bytes = ReadWholeFile(dir / file);
+      if (!bytes.ok()) {
+        return DataLoss(model, version,
+                        absl::StrCat(file, " is missing or unreadable: ",
+                                     bytes.status().message()));
+      }
+      const uint64_t want_bytes = info.at("bytes").get<uint64_t>();
+      if (bytes->size() != want_bytes) {
+        return DataLoss(model, version,
+                        absl::StrCat(file, " has ", bytes->size(),
+                                     " bytes, meta.json says ", want_bytes));
+      }
+      const std::string want_sha = info.at("sha256").get<std::string>();
+      const std::string sha = Sha256Hex(*bytes);
+      if (sha != want_sha) {
+        return DataLoss(model, version,
+                        absl::StrCat(file, " sha256 mismatch: meta.json says ",
+                                     want_sha, ", file has ", sha));
+      }
+      absl::StatusOr<Eigen::MatrixXd> m = DecodeNpy(*bytes);
+      if (!m.ok()) {
+        return DataLoss(model, version,
+                        absl::StrCat(file, ": ", m.status().message()));
+      }
+      const auto shape = info.at("shape").get<std::vector<int64_t>>();
+      if (shape.size() != 2 || shape[0] != m->rows() || shape[1] != m->cols()) {
+        return DataLoss(model, version,
+                        absl::StrCat(file, " is ", m->rows(), " by ", m->cols(),
+                                     ", meta.json shape is [",
+                                     absl::StrJoin(shape, ", "), "]"));
+      }
+      out.matrices.emplace(stem, *std::move(m));
+    }
+  } catch (const json::exception& e) {
+    return DataLoss(model, version,
+                    absl::StrCat("meta.json has a malformed field: ", e.what()));
+  }
+  return out;
+}
+
+absl::StatusOr<ModelRepository::Version> ModelRepository::Load(
+    std::string_view model, int64_t version,
+    std::vector<std::string>* warnings) const {
+  if (absl::Status st = ValidateName("model name", model); !st.ok()) return st;
+  if (version < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("version ", version, " is negative (0 = newest)"));
+  }
+  const std::string name(model);
+  if (version > 0) return LoadVerified(name, version);
+  absl::StatusOr<std::vector<int64_t>> versions = ListVersions(model);
+  if (!versions.ok()) return versions.status();
+  if (versions->empty()) {
+    return absl::NotFoundError(absl::StrCat("model '", Sv(model), "' has no versions"));
+  }
+  std::vector<std::string> problems;
+  for (auto it = versions->rbegin(); it != versions->rend(); ++it) {
+    absl::StatusOr<Version> v = LoadVerified(name, *it);
+    if (v.ok()) {
+      if (warnings != nullptr) {
+        for (std::string& p : problems) {
+          warnings->push_back(absl::StrCat("skipped: ", p));
+        }
+      }
+      return v;
+    }
+    problems.push_back(std::string(v.status().message()));
+  }
+  return absl::DataLossError(absl::StrCat("no version of model '", Sv(model),
+                                          "' verifies: ",
+                                          absl::StrJoin(problems, "; ")));
+}
+
+absl::StatusOr<std::vector<std::string>> ModelRepository::ListModels() const {
+  absl::StatusOr<std::vector<std::pair<std::string, bool>>> entries =
+      ListDir(root_);
+  if (!entries.ok()) return entries.status();
+  std::vector<std::string> out;
+  for (const auto& [name, is_dir] : *entries) {
+    if (is_dir && ValidateName("model name", name).ok()) out.push_back(name);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+absl::StatusOr<std::vector<int64_t>> ModelRepository::ListVersions(
+    std::string_view model) const {
+  if (absl::Status st = ValidateName("model name", model); !st.ok()) return st;
+  const fs::path dir = root_ / std::string(model);
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    return absl::NotFoundError(absl::StrCat("unknown model '", Sv(model), "'"));
+  }
+  absl::StatusOr<std::vector<std::pair<std::string, bool>>> entries =
+      ListDir(dir);
+  if (!entries.ok()) return entries.status();
+  std::vector<int64_t> out;
+  for (const auto& [name, is_dir] : *entries) {
+    int64_t v = 0;
+    if (is_dir && ParseVersionName(name, &v)) out.push_back(v);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+absl::StatusOr<json> ModelRepository::ReadMeta(std::string_view model,
+                                               int64_t version) const {
+  if (absl::Status st = ValidateName("model name", model); !st.ok()) return st;
+  const fs::path dir = root_ / std::string(model) / std::to_string(version);
+  std::error_code ec;
+  if (version <= 0 || !fs::is_directory(dir, ec)) {
+    return absl::NotFoundError(
+        absl::StrCat("model '", Sv(model), "' has no version ", version));
+  }
+  absl::StatusOr<std::string> text = ReadWholeFile(dir / "meta.json");
+  if (!text.ok()) {
+    return DataLoss(model, version, absl::StrCat("meta.json unreadable: ",
+                                                 text.status().message()));
+  }
+  json meta = json::parse(*text, nullptr, /*allow_exceptions=*/false);
+  if (meta.is_discarded()) {
+    return DataLoss(model, version, "meta.json does not parse as JSON");
+  }
+  return meta;
+}
+
+absl::Status ModelRepository::RemoveStaleTemp(int* removed) {
+  if (removed != nullptr) *removed = 0;
+  absl::StatusOr<std::vector<std::string>> models = ListModels();
+  if (!models.ok()) return models.status();
+  std::lock_guard<std::mutex> lock(InFlightMutex());
+  for (const std::string& model : *models) {
+    absl::StatusOr<std::vector<std::pair<std::string, bool>>> entries =
+        ListDir(root_ / model);
+    if (!entries.ok()) return entries.status();
+    for (const auto& [name, is_dir] : *entries) {
+      const fs::path p = root_ / model / name;
+      if (!name.starts_with(".tmp-") || InFlight().count(p)) continue;
+      std::error_code ec;
+      fs::remove_all(p, ec);
+      if (ec) return ErrnoStatus(ec.value(), "cannot remove stale temp", p);
+      if (removed != nullptr) ++*removed;
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace toonstyle::store

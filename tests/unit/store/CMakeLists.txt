@@ -1,0 +1,10 @@
+toonstyle_add_test(toonstyle_store_test
+  SOURCES
+    test_util.cc
+    npy_test.cc
+    model_repository_test.cc
+    dataset_store_test.cc
+  DEPS
+    toonstyle::store
+    SQLite::SQLite3
+    Threads::Threads)
