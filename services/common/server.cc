@@ -1,0 +1,134 @@
+#include "services/common/server.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/resource_quota.h>
+#include <grpcpp/security/server_credentials.h>
+#include <grpcpp/server.h>
+#include <grpcpp/server_builder.h>
+#include <signal.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "absl/strings/str_cat.h"
+
+namespace toonstyle::service {
+
+std::shared_ptr<spdlog::logger> MakeServiceLogger(const std::string& name,
+                                                  const std::string& level) {
+  auto logger = spdlog::get(name);
+  if (!logger) {
+    logger = spdlog::stderr_color_mt(name);
+    logger->set_pattern("%Y-%m-%dT%H:%M:%S.%e level=%l service=%n %v");
+  }
+  auto lvl = spdlog::level::from_str(level);
+  // from_str maps unknown names to off; flags are validated before, so an
+  // unknown name here is a programming slip: keep info rather than silence.
+  if (lvl == spdlog::level::off && level != "off") lvl = spdlog::level::info;
+  logger->set_level(lvl);
+  logger->flush_on(spdlog::level::info);
+  return logger;
+}
+
+absl::Status WritePortFile(const std::string& path, int port) {
+  const std::string tmp = absl::StrCat(path, ".tmp.", ::getpid());
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    if (!out) {
+      return absl::InternalError(
+          absl::StrCat("cannot write port file '", tmp, "'"));
+    }
+    out << port << "\n";
+    if (!out.flush()) {
+      return absl::InternalError(absl::StrCat("cannot write '", tmp, "'"));
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    return absl::InternalError(
+        absl::StrCat("cannot rename port file to '", path, "'"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status RunServer(const ServerOptions& options,
+                       const std::vector<ServiceRegistration>& services,
+                       const std::shared_ptr<spdlog::logger>& logger,
+                       absl::string_view name,
+                       const std::function<void()>& before_shutdown) {
+  // Block the stop signals before gRPC starts its threads, so that only
+  // sigwait below ever receives them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  sigset_t old_mask;
+  pthread_sigmask(SIG_BLOCK, &stop_signals, &old_mask);
+  auto restore_mask = [&] { pthread_sigmask(SIG_SETMASK, &old_mask, nullptr); };
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  int selected_port = 0;
+  builder.AddListeningPort(options.address, grpc::InsecureServerCredentials(),
+                           &selected_port);
+  builder.SetMaxReceiveMessageSize(options.max_message_bytes);
+  builder.SetMaxSendMessageSize(options.max_message_bytes);
+  if (options.threads > 0) {
+    grpc::ResourceQuota quota(absl::StrCat(name, "_quota"));
+    quota.SetMaxThreads(options.threads);
+    builder.SetResourceQuota(quota);
+  }
+  for (const auto& s : services) builder.RegisterService(s.service);
+
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (!server || selected_port == 0) {
+    restore_mask();
+    return absl::UnavailableError(
+        absl::StrCat(name, ": cannot listen on '", options.address, "'"));
+  }
+  auto* health = server->GetHealthCheckService();
+  auto set_health = [&](bool serving) {
+    if (health == nullptr) return;
+    health->SetServingStatus("", serving);
+    for (const auto& s : services) health->SetServingStatus(s.full_name, serving);
+  };
+  set_health(true);
+  if (!options.port_file.empty()) {
+    if (auto st = WritePortFile(options.port_file, selected_port); !st.ok()) {
+      server->Shutdown();
+      restore_mask();
+      return st;
+    }
+  }
+  logger->info("event=serving address={} port={} max_message_bytes={}",
+               options.address, selected_port, options.max_message_bytes);
+
+  int sig = 0;
+  while (sigwait(&stop_signals, &sig) != 0) {
+  }
+  logger->info("event=draining signal={} grace_ms={}",
+               sig == SIGTERM ? "SIGTERM" : "SIGINT", options.grace_period_ms);
+  set_health(false);
+  if (before_shutdown) before_shutdown();
+  const auto start = std::chrono::steady_clock::now();
+  server->Shutdown(std::chrono::system_clock::now() +
+                   std::chrono::milliseconds(options.grace_period_ms));
+  server->Wait();
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                      std::chrono::steady_clock::now() - start)
+                      .count();
+  logger->info("event=stopped drain_ms={}", ms);
+  restore_mask();
+  return absl::OkStatus();
+}
+
+}  // namespace toonstyle::service

@@ -1,0 +1,162 @@
+#include "services/common/server_options.h"
+
+#include <cctype>
+#include <charconv>
+#include <cstdlib>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+
+namespace toonstyle::service {
+namespace {
+
+constexpr absl::string_view kLevels[] = {"trace", "debug", "info",
+                                        "warn",  "error", "off"};
+
+absl::StatusOr<int> ParseInt(absl::string_view flag, absl::string_view value,
+                             int min, int max) {
+  int out = 0;
+  const char* end = value.data() + value.size();
+  auto [ptr, ec] = std::from_chars(value.data(), end, out);
+  if (value.empty() || ec != std::errc() || ptr != end) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("flag --", flag, ": '", value, "' is not an integer"));
+  }
+  if (out < min || out > max) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "flag --%s: %d is out of range [%d, %d]", flag, out, min, max));
+  }
+  return out;
+}
+
+// HOST:PORT with a non-empty host and a port in 0..65535.
+absl::Status CheckAddress(absl::string_view source, absl::string_view address) {
+  const size_t colon = address.rfind(':');
+  if (colon == absl::string_view::npos || colon == 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        source, ": address '", address, "' is not of the form HOST:PORT"));
+  }
+  auto port = ParseInt("address", address.substr(colon + 1), 0, 65535);
+  if (!port.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        source, ": address '", address, "' has a bad port (0..65535)"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+EnvLookup ProcessEnv() {
+  return [](const char* name) -> std::optional<std::string> {
+    const char* v = std::getenv(name);
+    if (v == nullptr) return std::nullopt;
+    return std::string(v);
+  };
+}
+
+std::string AddressEnvVar(absl::string_view service) {
+  std::string var = "TOONSTYLE_";
+  for (char c : service) {
+    var.push_back(static_cast<char>(std::toupper(static_cast<unsigned char>(c))));
+  }
+  return var + "_ADDRESS";
+}
+
+absl::StatusOr<ParsedServerFlags> ParseServerFlags(
+    absl::string_view service, int default_port,
+    const std::vector<std::string>& args, const EnvLookup& env) {
+  ParsedServerFlags parsed;
+  ServerOptions& o = parsed.options;
+  o.address = absl::StrCat("127.0.0.1:", default_port);
+  const std::string env_var = AddressEnvVar(service);
+  if (env) {
+    if (auto from_env = env(env_var.c_str()); from_env && !from_env->empty()) {
+      if (auto s = CheckAddress(env_var, *from_env); !s.ok()) return s;
+      o.address = *from_env;
+    }
+  }
+  for (size_t i = 0; i < args.size(); ++i) {
+    absl::string_view arg = args[i];
+    if (arg == "--help" || arg == "-h") {
+      parsed.show_help = true;
+      return parsed;
+    }
+    if (arg.substr(0, 2) != "--") {
+      return absl::InvalidArgumentError(
+          absl::StrCat("unexpected argument '", arg, "' (flags start with --)"));
+    }
+    std::string name(arg.substr(2));
+    std::string value;
+    static constexpr absl::string_view kFlags[] = {
+        "address", "max_message_mb", "grace_ms", "threads", "port_file",
+        "log_level"};
+    const std::string bare = name.substr(0, name.find('='));
+    bool known = false;
+    for (auto f : kFlags) known = known || f == bare;
+    if (!known) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("unknown flag --", bare, " (see --help)"));
+    }
+    if (const size_t eq = name.find('='); eq != std::string::npos) {
+      value = name.substr(eq + 1);
+      name = name.substr(0, eq);
+    } else {
+      if (i + 1 >= args.size()) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("flag --", name, " needs a value"));
+      }
+      value = args[++i];
+    }
+    if (name == "address") {
+      if (auto s = CheckAddress("flag --address", value); !s.ok()) return s;
+      o.address = value;
+    } else if (name == "max_message_mb") {
+      auto mb = ParseInt(name, value, 1, 1024);
+      if (!mb.ok()) return mb.status();
+      o.max_message_bytes = *mb * 1024 * 1024;
+    } else if (name == "grace_ms") {
+      auto ms = ParseInt(name, value, 0, 3'600'000);
+      if (!ms.ok()) return ms.status();
+      o.grace_period_ms = *ms;
+    } else if (name == "threads") {
+      auto n = ParseInt(name, value, 0, 1024);
+      if (!n.ok()) return n.status();
+      o.threads = *n;
+    } else if (name == "port_file") {
+      if (value.empty()) {
+        return absl::InvalidArgumentError("flag --port_file: empty path");
+      }
+      o.port_file = value;
+    } else if (name == "log_level") {
+      bool known = false;
+      for (auto l : kLevels) known = known || l == value;
+      if (!known) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "flag --log_level: '", value,
+            "' is not one of trace, debug, info, warn, error, off"));
+      }
+      o.log_level = value;
+    } else {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "unknown flag --", name, " (see --help)"));
+    }
+  }
+  return parsed;
+}
+
+std::string ServerUsage(absl::string_view binary, absl::string_view service,
+                        int default_port) {
+  return absl::StrFormat(
+      "usage: %s [flags]\n"
+      "  --address HOST:PORT   listening address (default 127.0.0.1:%d;\n"
+      "                        env %s); port 0 picks a free port\n"
+      "  --max_message_mb N    largest message in MiB (default 64)\n"
+      "  --grace_ms N          drain time after SIGTERM/SIGINT (default 5000)\n"
+      "  --threads N           bound on server threads (default: gRPC's)\n"
+      "  --port_file PATH      write the bound port there once serving\n"
+      "  --log_level LEVEL     trace|debug|info|warn|error|off (default info)\n"
+      "  --help                this text\n",
+      binary, default_port, AddressEnvVar(service));
+}
+
+}  // namespace toonstyle::service

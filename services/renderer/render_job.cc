@@ -1,0 +1,193 @@
+#include "services/renderer/render_job.h"
+
+#include <algorithm>
+#include <cctype>
+#include <opencv2/imgcodecs.hpp>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "core/raster/video.h"
+#include "services/common/convert.h"
+#include "services/renderer/panel_composer.h"
+
+namespace toonstyle::service {
+namespace {
+
+absl::Status Cancelled(int frame) {
+  return absl::CancelledError(
+      absl::StrFormat("render cancelled at frame %d", frame));
+}
+
+}  // namespace
+
+absl::StatusOr<cv::Scalar> ParseHexColor(const std::string& text) {
+  if (text.empty()) return cv::Scalar(255, 255, 255);
+  auto bad = [&] {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "style.background_color: '", text, "' is not of the form #rrggbb"));
+  };
+  if (text.size() != 7 || text[0] != '#') return bad();
+  int rgb[3];
+  for (int i = 0; i < 3; ++i) {
+    int v = 0;
+    for (int k = 0; k < 2; ++k) {
+      const char c = static_cast<char>(std::tolower(text[1 + 2 * i + k]));
+      int d = 0;
+      if (c >= '0' && c <= '9') d = c - '0';
+      else if (c >= 'a' && c <= 'f') d = 10 + c - 'a';
+      else return bad();
+      v = v * 16 + d;
+    }
+    rgb[i] = v;
+  }
+  return cv::Scalar(rgb[2], rgb[1], rgb[0]);
+}
+
+absl::StatusOr<raster::SkeletonRenderOptions> RenderOptionsFromRequest(
+    const v1::RenderRequest& request, const RenderLimits& limits) {
+  const auto& style = request.style();
+  raster::SkeletonRenderOptions o;
+  o.width = style.width() == 0 ? 640 : style.width();
+  o.height = style.height() == 0 ? 640 : style.height();
+  if (o.width < 16 || o.height < 16 || o.width > limits.max_side ||
+      o.height > limits.max_side) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "style.width/height must be in [16, %d], got %d x %d",
+        limits.max_side, o.width, o.height));
+  }
+  o.stroke_width = style.stroke_width();
+  o.joint_radius = style.joint_radius();
+  o.draw_trail = style.draw_trail();
+  o.margin = style.margin() == 0 ? 0.08 : style.margin();
+  auto color = ParseHexColor(style.background_color());
+  if (!color.ok()) return color.status();
+  o.background_color = *color;
+  if (!style.background_png().empty()) {
+    const std::string& png = style.background_png();
+    std::vector<uchar> buf(png.begin(), png.end());
+    o.background = cv::imdecode(buf, cv::IMREAD_UNCHANGED);
+    if (o.background.empty() || o.background.depth() != CV_8U) {
+      return absl::InvalidArgumentError(
+          "style.background_png: not a decodable 8-bit PNG/JPEG image");
+    }
+  }
+  const bool mp4 = request.format() != v1::OUTPUT_FORMAT_PNG_SEQUENCE;
+  if (mp4 && (o.width % 2 != 0 || o.height % 2 != 0)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "style.width/height must be even for MP4 (H.264), got %d x %d",
+        o.width, o.height));
+  }
+  o.for_video = mp4;
+  std::string error;
+  if (!o.IsValid(&error)) {
+    return absl::InvalidArgumentError(absl::StrCat("style: ", error));
+  }
+  return o;
+}
+
+absl::Status RunRender(const v1::RenderRequest& request,
+                       const RenderLimits& limits, const ChunkSink& sink,
+                       const CancelledPredicate& cancelled) {
+  if (!v1::OutputFormat_IsValid(request.format())) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("format: unknown output format ", request.format()));
+  }
+  const int num_panels = 1 + request.panels_size();
+  if (num_panels > limits.max_panels) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "panels: %d panels requested, at most %d", num_panels,
+        limits.max_panels));
+  }
+  auto options = RenderOptionsFromRequest(request, limits);
+  if (!options.ok()) return options.status();
+
+  std::vector<SkeletonSequence> sequences;
+  long long total_panel_frames = 0;
+  for (int i = 0; i < num_panels; ++i) {
+    const auto& proto = i == 0 ? request.sequence() : request.panels(i - 1);
+    const std::string field =
+        i == 0 ? std::string("sequence") : absl::StrCat("panels[", i - 1, "]");
+    total_panel_frames += std::max(0, proto.num_frames());
+    auto seq = FromProto(proto, field);
+    if (!seq.ok()) return seq.status();
+    sequences.push_back(std::move(*seq));
+  }
+  std::vector<std::string> titles(request.titles().begin(),
+                                  request.titles().end());
+  std::vector<std::string> labels;
+  if (!request.character().name().empty()) {
+    labels.push_back(request.character().name());
+  }
+  auto composer = PanelComposer::Create(sequences, *options, titles, labels);
+  if (!composer.ok()) return composer.status();
+  // Held frames are drawn too, so the work is longest * panels.
+  const long long work =
+      static_cast<long long>(composer->num_frames()) * num_panels;
+  if (work > limits.max_panel_frames || total_panel_frames > limits.max_panel_frames) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "%d frames x %d panels = %d panel frames exceeds the limit of %d",
+        composer->num_frames(), num_panels, work, limits.max_panel_frames));
+  }
+  const double fps = request.fps() > 0 ? request.fps() : sequences[0].fps;
+  if (auto st = raster::ValidateFps(fps); !st.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("fps: ", st.message()));
+  }
+  const int total = composer->num_frames();
+
+  if (request.format() == v1::OUTPUT_FORMAT_PNG_SEQUENCE) {
+    for (int f = 0; f < total; ++f) {
+      if (cancelled && cancelled()) return Cancelled(f);
+      auto png = raster::EncodePng(composer->ComposeFrame(f));
+      if (!png.ok()) return png.status();
+      v1::RenderChunk chunk;
+      chunk.set_frames_done(f + 1);
+      chunk.set_frames_total(total);
+      chunk.set_frame_index(f);
+      chunk.set_mime_type("image/png");
+      chunk.set_data(std::move(*png));
+      if (!sink(chunk)) return Cancelled(f);
+    }
+    return absl::OkStatus();
+  }
+
+  bool sink_gone = false;
+  auto progress = [&](int done, int all) {
+    if (cancelled && cancelled()) return false;
+    if (done % std::max(1, limits.progress_every) != 0 && done != all) {
+      return true;
+    }
+    v1::RenderChunk chunk;
+    chunk.set_frames_done(done);
+    chunk.set_frames_total(all);
+    chunk.set_mime_type("video/mp4");
+    if (!sink(chunk)) {
+      sink_gone = true;
+      return false;
+    }
+    return true;
+  };
+  auto mp4 = raster::EncodeMp4(
+      total, [&](int f) { return composer->ComposeFrame(f); }, fps, progress);
+  if (!mp4.ok()) {
+    if (sink_gone || (cancelled && cancelled())) {
+      return absl::CancelledError("render cancelled by the client");
+    }
+    return mp4.status();
+  }
+  const std::string& bytes = *mp4;
+  const size_t piece = static_cast<size_t>(
+      std::clamp(limits.chunk_bytes, 1, 1 << 20));
+  for (size_t off = 0; off < bytes.size(); off += piece) {
+    if (cancelled && cancelled()) return Cancelled(total);
+    v1::RenderChunk chunk;
+    chunk.set_frames_done(total);
+    chunk.set_frames_total(total);
+    chunk.set_mime_type("video/mp4");
+    chunk.set_data(bytes.substr(off, piece));
+    if (!sink(chunk)) return absl::CancelledError("client went away");
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace toonstyle::service

@@ -1,0 +1,57 @@
+// One Render call without gRPC: validate the request, draw the panels,
+// encode, and hand RenderChunk messages to a sink.
+//
+// MP4: frames are drawn and encoded one by one; every `progress_every`
+// frames a progress chunk (frames_done / frames_total, no data) goes out,
+// then the file follows in chunks of at most `chunk_bytes`. PNG_SEQUENCE:
+// one chunk per frame carrying that frame's PNG and its index.
+//
+// Limits guard the server: width/height in [16, 4096], at most `max_panels`
+// panels, and frames * panels (the pixels drawn) at most `max_panel_frames`
+// -> InvalidArgument for bad sizes, ResourceExhausted for too much work.
+//
+// Thread-safety: RunRender shares no state; calls may run concurrently.
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/raster/skeleton_renderer.h"
+#include "toonstyle/v1/renderer.pb.h"
+
+namespace toonstyle::service {
+
+struct RenderLimits {
+  // Largest panel width or height, pixels.
+  int max_side = 4096;
+  // Most panels in one request (sequence + panels).
+  int max_panels = 8;
+  // Most frames * panels one request may draw.
+  long long max_panel_frames = 100'000;
+  // Largest piece of an MP4 in one message, bytes (<= 1 MiB).
+  int chunk_bytes = 1 << 20;
+  // A progress message every this many frames while encoding an MP4.
+  int progress_every = 1;
+};
+
+// Writes one message; false when the client is gone (stops the render).
+using ChunkSink = std::function<bool(const v1::RenderChunk&)>;
+// True once the call should stop (client cancelled, deadline passed).
+using CancelledPredicate = std::function<bool()>;
+
+// "#rrggbb" -> BGR; InvalidArgument naming the field otherwise. Empty = white.
+absl::StatusOr<cv::Scalar> ParseHexColor(const std::string& text);
+
+// Request -> renderer options (sizes, stroke, margin, background image and
+// color), validated with SkeletonRenderOptions::IsValid.
+absl::StatusOr<raster::SkeletonRenderOptions> RenderOptionsFromRequest(
+    const v1::RenderRequest& request, const RenderLimits& limits);
+
+// Runs the whole request; OK once every chunk went out.
+absl::Status RunRender(const v1::RenderRequest& request,
+                       const RenderLimits& limits, const ChunkSink& sink,
+                       const CancelledPredicate& cancelled);
+
+}  // namespace toonstyle::service
