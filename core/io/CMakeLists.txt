@@ -1,9 +1,5 @@
 # toonstyle::io: importers from BVH, COCO/OpenPose keypoints and
 # AnimatedDrawings char_cfg.yaml to SkeletonSequence.
-set(_io_skeleton_dep)
-if(TARGET toonstyle::skeleton)
-  set(_io_skeleton_dep toonstyle::skeleton)
-endif()
 toonstyle_add_library(io
   SOURCES
     bvh.cc
@@ -11,7 +7,7 @@ toonstyle_add_library(io
     char_cfg.cc
     keypoints.cc
   PUBLIC_DEPS
-    ${_io_skeleton_dep}
+    toonstyle::skeleton
     Eigen3::Eigen
     absl::status
     absl::statusor

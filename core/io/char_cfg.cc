@@ -165,31 +165,31 @@ absl::StatusOr<CharCfgImport> CharCfgToSequence(const CharCfg& cfg,
       1, kFeatureDim, std::numeric_limits<double>::quiet_NaN());
   seq.confidence = Eigen::MatrixXd::Ones(1, kNumJoints);
 
-  auto direct = [&](Joint kp, std::initializer_list<std::string_view> names)
-      -> absl::Status {
-    for (std::string_view n : names) {
-      if (const CharJoint* j = find(n)) {
-        seq.set(0, Index(kp), j->loc);
-        out.mapping[std::string(kJointNames[Index(kp)])] = std::string(n);
-        return absl::OkStatus();
-      }
-    }
-    return absl::InvalidArgumentError(
-        Cat("char_cfg: no joint '", *names.begin(), "' for key point '",
-                     kJointNames[Index(kp)], "'"));
+  // Key point <- joint name (and a fallback name, AnimatedDrawings writes
+  // both root and hip at the mid hips).
+  struct Direct {
+    Joint kp;
+    std::string_view name, fallback;
   };
-  const std::pair<Joint, std::initializer_list<std::string_view>> table[] = {
-      {Joint::kPelvis, {"hip", "root"}},
-      {Joint::kThorax, {"torso"}},
-      {Joint::kHead, {"neck"}},
-      {Joint::kRHip, {"right_hip"}},       {Joint::kRKnee, {"right_knee"}},
-      {Joint::kRAnkle, {"right_foot"}},    {Joint::kLHip, {"left_hip"}},
-      {Joint::kLKnee, {"left_knee"}},      {Joint::kLAnkle, {"left_foot"}},
-      {Joint::kLShoulder, {"left_shoulder"}}, {Joint::kLElbow, {"left_elbow"}},
-      {Joint::kLWrist, {"left_hand"}},     {Joint::kRShoulder, {"right_shoulder"}},
-      {Joint::kRElbow, {"right_elbow"}},   {Joint::kRWrist, {"right_hand"}}};
-  for (const auto& [kp, names] : table) {
-    if (absl::Status s = direct(kp, names); !s.ok()) return s;
+  const Direct table[] = {
+      {Joint::kPelvis, "hip", "root"},  {Joint::kThorax, "torso", ""},
+      {Joint::kHead, "neck", ""},        {Joint::kRHip, "right_hip", ""},
+      {Joint::kRKnee, "right_knee", ""}, {Joint::kRAnkle, "right_foot", ""},
+      {Joint::kLHip, "left_hip", ""},    {Joint::kLKnee, "left_knee", ""},
+      {Joint::kLAnkle, "left_foot", ""}, {Joint::kLShoulder, "left_shoulder", ""},
+      {Joint::kLElbow, "left_elbow", ""}, {Joint::kLWrist, "left_hand", ""},
+      {Joint::kRShoulder, "right_shoulder", ""},
+      {Joint::kRElbow, "right_elbow", ""}, {Joint::kRWrist, "right_hand", ""}};
+  for (const Direct& d : table) {
+    const CharJoint* j = find(d.name);
+    if (j == nullptr && !d.fallback.empty()) j = find(d.fallback);
+    if (j == nullptr) {
+      return absl::InvalidArgumentError(
+          Cat("char_cfg: no joint '", d.name, "' for key point '",
+              kJointNames[Index(d.kp)], "'"));
+    }
+    seq.set(0, Index(d.kp), j->loc);
+    out.mapping[std::string(kJointNames[Index(d.kp)])] = j->name;
   }
   auto mid = [&](Joint kp, Joint a, Joint b) {
     seq.set(0, Index(kp), 0.5 * (seq.at(0, Index(a)) + seq.at(0, Index(b))));

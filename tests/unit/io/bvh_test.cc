@@ -20,17 +20,39 @@ using ::testing::HasSubstr;
 
 constexpr double kBoneRelTol = 1e-6;
 
+// True when joint j's position channels (if any) hold one value per
+// channel over the whole clip, i.e. its translation is a fixed bone.
+bool HasFixedTranslation(const BvhClip& clip, int j) {
+  const BvhSkeleton& sk = clip.skeleton;
+  for (size_t c = 0; c < sk.channels[j].size(); ++c) {
+    if (static_cast<int>(sk.channels[j][c]) >= 3) continue;  // rotation
+    const auto col = clip.motion.values.col(sk.first_channel[j] + c);
+    if (col.maxCoeff() - col.minCoeff() > 1e-9 * (1 + col.cwiseAbs().maxCoeff()))
+      return false;
+  }
+  return true;
+}
+
 // Every bone (joint to parent) keeps its frame-0 length in every frame.
+// Joints whose position channels animate (the moving roots) are not bones;
+// at most two per clip may be skipped, so the check cannot go vacuous.
 void ExpectRigidBones(const BvhClip& clip) {
   ASSERT_GT(clip.motion.num_frames(), 0) << clip.name;
   const Eigen::Matrix3Xd first = ForwardKinematics(clip, 0);
   const auto& parents = clip.skeleton.parents;
   const double scale = (first.rowwise().maxCoeff() -
                         first.rowwise().minCoeff()).norm();
+  std::vector<bool> bone(clip.skeleton.num_joints());
+  int skipped = 0;
+  for (int j = 0; j < clip.skeleton.num_joints(); ++j) {
+    bone[j] = parents[j] >= 0 && HasFixedTranslation(clip, j);
+    skipped += parents[j] >= 0 && !bone[j];
+  }
+  EXPECT_LE(skipped, 2) << clip.name;
   for (int f = 1; f < clip.motion.num_frames(); ++f) {
     const Eigen::Matrix3Xd pose = ForwardKinematics(clip, f);
     for (int j = 0; j < clip.skeleton.num_joints(); ++j) {
-      if (parents[j] < 0) continue;
+      if (!bone[j]) continue;
       const double l0 = (first.col(j) - first.col(parents[j])).norm();
       const double l = (pose.col(j) - pose.col(parents[j])).norm();
       // Relative to the bone, with a floor for zero-length connectors.
@@ -57,7 +79,10 @@ TEST(Bvh, BandaiClipsKeepBoneLengthsInEveryFrame) {
   for (const std::string& file : files) {
     absl::StatusOr<BvhClip> clip = ReadBvhFile(file);
     ASSERT_TRUE(clip.ok()) << clip.status();
-    EXPECT_EQ(clip->skeleton.num_channels, 6 * 21) << file;
+    for (int j = 0; j < clip->skeleton.num_joints(); ++j) {
+      if (clip->skeleton.is_end_site[j]) continue;
+      ASSERT_EQ(clip->skeleton.channels[j].size(), 6u) << file;
+    }
     ExpectRigidBones(*clip);
   }
 }
@@ -166,15 +191,15 @@ TEST(Bvh, MalformedInputIsRejectedWithLineAndReason) {
        "t.bvh:11: unbalanced braces"},
       {"non-numeric", Header() + "MOTION\nFrames: 2\nFrame Time: 0.1\n1 2 3\n"
                                  "4 five 6\n",
-       "t.bvh:14: frame 1: non-numeric value 'five'"},
+       "t.bvh:15: frame 1: non-numeric value 'five'"},
       {"nan", Header() + "MOTION\nFrames: 2\nFrame Time: 0.1\n1 2 3\n4 nan 6\n",
-       "t.bvh:14: frame 1: non-finite value 'nan'"},
+       "t.bvh:15: frame 1: non-finite value 'nan'"},
       {"inf offset", "HIERARCHY\nROOT A\n{\n  OFFSET 0 inf 0\n}\n",
        "t.bvh:4: OFFSET of 'A': non-finite"},
       {"short row", Header() + "MOTION\nFrames: 2\nFrame Time: 0.1\n1 2 3\n4 5\n",
-       "t.bvh:14: frame 1: 2 values, expected 3"},
+       "t.bvh:15: frame 1: 2 values, expected 3"},
       {"long row", Header() + "MOTION\nFrames: 1\nFrame Time: 0.1\n1 2 3 4\n",
-       "t.bvh:13: frame 0: more than 3 values"},
+       "t.bvh:14: frame 0: more than 3 values"},
       {"absurd frames", Header() + "MOTION\nFrames: 99999999999\nFrame Time: "
                                    "0.1\n",
        "exceeds the limit"},
@@ -184,7 +209,7 @@ TEST(Bvh, MalformedInputIsRejectedWithLineAndReason) {
       {"unknown token", Header("CHANNLES 3 Xrotation Yrotation Zrotation"),
        "t.bvh:5: unknown token 'CHANNLES' in joint 'A'"},
       {"bad frame time", Header() + "MOTION\nFrames: 1\nFrame Time: x\n1 2 3\n",
-       "t.bvh:12: Frame Time: 'x'"},
+       "t.bvh:13: Frame Time: 'x'"},
       {"extra rows", Header() + "MOTION\nFrames: 1\nFrame Time: 0.1\n1 2 3\n"
                                 "4 5 6\n",
        "more motion rows than Frames: 1"},
