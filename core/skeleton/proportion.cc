@@ -16,13 +16,18 @@ namespace {
 // independent of the unit (px, cm, template).
 absl::Status CheckLengths(const BodyProportion& p, double min_relative,
                           absl::string_view source) {
-  if (auto s = ValidateProportion(p); !s.ok()) {
-    return absl::InvalidArgumentError(absl::StrCat(source, ": ", s.message()));
-  }
-  const double longest =
-      *std::max_element(p.bone_length.begin() + 1, p.bone_length.end());
+  double longest = 0;
   for (int j = 1; j < kNumJoints; ++j) {
-    if (p.bone_length[j] < min_relative * longest) {
+    const double l = p.bone_length[j];
+    if (!std::isfinite(l)) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "%s: bone %s -> %s has non-finite length %g", source,
+          internal::JointName(j), internal::JointName(kJointParents[j]), l));
+    }
+    longest = std::max(longest, l);
+  }
+  for (int j = 1; j < kNumJoints; ++j) {
+    if (p.bone_length[j] <= 0 || p.bone_length[j] < min_relative * longest) {
       return absl::InvalidArgumentError(absl::StrFormat(
           "%s: bone %s -> %s has length ~0 (%g, longest bone %g)", source,
           internal::JointName(j), internal::JointName(kJointParents[j]),
@@ -52,6 +57,11 @@ BodyProportion TemplateProportion() {
   constexpr double kSpine = 233.4, kThorax = 257.1, kNeck = 121.1;
   constexpr double kHead = 115.0, kShoulder = 151.0, kUpperArm = 278.9;
   constexpr double kForearm = 251.7;
+  // Human3.6M hangs the head off the neck; if joints.h hangs it off the
+  // thorax, that bone spans neck + head (straight), so the height is the same.
+  constexpr bool kHeadOnNeck =
+      kJointParents[Index(Joint::kHead)] == Index(Joint::kNeck);
+  constexpr double kHeadBone = kHeadOnNeck ? kHead : kNeck + kHead;
   constexpr double kHeight = kThigh + kShin + kSpine + kThorax + kNeck + kHead;
   BodyProportion p;
   auto set = [&p](Joint j, double mm) {
@@ -66,7 +76,7 @@ BodyProportion TemplateProportion() {
   set(Joint::kSpine, kSpine);
   set(Joint::kThorax, kThorax);
   set(Joint::kNeck, kNeck);
-  set(Joint::kHead, kHead);
+  set(Joint::kHead, kHeadBone);
   set(Joint::kLShoulder, kShoulder);
   set(Joint::kRShoulder, kShoulder);
   set(Joint::kLElbow, kUpperArm);

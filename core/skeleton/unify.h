@@ -45,6 +45,7 @@ absl::Status ValidateProportion(const BodyProportion& p);
 // neck-head 115, thorax-shoulder 151, upper arm 279, forearm 252), divided by
 // the standing height thigh + shin + pelvis-spine + spine-thorax + thorax-neck
 // + neck-head (head top above the ankles with legs and trunk straight) = 1.
+// If kJointParents hangs the head off the thorax, that bone is neck + head.
 BodyProportion TemplateProportion();
 
 // Options for EstimateProportion.

@@ -1,0 +1,9 @@
+toonstyle_add_test(toonstyle_skeleton_test
+  SOURCES
+    sequence_test.cc
+    sequence_io_test.cc
+    unify_test.cc
+    feature_map_test.cc
+    spineboy_test.cc
+  DEPS
+    toonstyle::skeleton)
