@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <string>
 
 #include "tests/support/shared_data.h"
@@ -199,6 +200,39 @@ TEST(BvhImport, LabeledClipNameSplitsFromTheRight) {
   EXPECT_EQ(l->content, "bow");
   EXPECT_FALSE(ParseLabeledClipName("walk_happy_001").ok());
   EXPECT_FALSE(ParseLabeledClipName("a__b_c").ok());
+}
+
+}  // namespace
+}  // namespace toonstyle::io
+
+namespace toonstyle::io {
+namespace {
+
+// Every shared clip maps without error; frame 0 (a standing start) is
+// upright and front-facing.
+TEST(BvhImport, EverySharedClipMapsUprightAndFrontFacing) {
+  const std::string bandai = TOONSTYLE_SHARED_FILE("data/bandai1");
+  const std::string ad = TOONSTYLE_SHARED_FILE("data/animated_drawings/bvh");
+  int clips = 0;
+  for (const std::string& dir : {bandai, ad}) {
+    for (const auto& e : std::filesystem::directory_iterator(dir)) {
+      if (e.path().extension() != ".bvh") continue;
+      absl::StatusOr<BvhClip> clip = ReadBvhFile(e.path().string());
+      ASSERT_TRUE(clip.ok()) << clip.status();
+      BvhImportOptions options;
+      options.camera.relative_to_facing = true;
+      absl::StatusOr<BvhImport> im = ImportBvh(*clip, options);
+      ASSERT_TRUE(im.ok()) << im.status();
+      const SkeletonSequence& s = im->sequence;
+      EXPECT_FALSE(s.points.hasNaN()) << e.path();
+      EXPECT_GT(s.at(0, Index(Joint::kHead)).y(),
+                s.at(0, Index(Joint::kPelvis)).y()) << e.path();
+      EXPECT_GT(s.at(0, Index(Joint::kLShoulder)).x(),
+                s.at(0, Index(Joint::kRShoulder)).x()) << e.path();
+      ++clips;
+    }
+  }
+  EXPECT_EQ(clips, 179);
 }
 
 }  // namespace
