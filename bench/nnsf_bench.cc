@@ -1,0 +1,166 @@
+// Benchmark of NNSF training iterations (Algorithm 1, the pooled SparseCode)
+// on a 385,000 by 34 non-negative float64 matrix, k = 16.
+//
+// X is synthetic (seeded low-rank non-negative plus uniform noise, entries
+// in about [0, 3]); the shape is what matters for speed. Reports, in one run:
+//   - ms per Algorithm 1 iteration (median after warm-up) for each step rule
+//     and thread count, from the progress-callback timestamps;
+//   - the memory floor: one row-block pass reading every element of X
+//     (X^T 1) on the same threads;
+//   - a naive Eigen implementation of the same iteration.
+//
+// Usage: nnsf_bench [--rows N] [--iters N] [--threads T]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <thread>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/factorization/sparse_coding.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using toonstyle::nnsf::PackedMatrix;
+
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+PackedMatrix::RowMajor MakeData(Eigen::Index n, int d, int k) {
+  std::srand(7);
+  auto uni = [] { return static_cast<double>(std::rand()) / RAND_MAX; };
+  Eigen::MatrixXd u0(n, k), v0(k, d);
+  for (Eigen::Index i = 0; i < u0.size(); ++i) u0.data()[i] = uni() * (uni() < 0.3);
+  for (Eigen::Index i = 0; i < v0.size(); ++i) v0.data()[i] = uni();
+  PackedMatrix::RowMajor x = u0 * v0;
+  x *= 2.9 / x.maxCoeff();
+  for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] += 0.1 * uni();
+  return x;
+}
+
+// The memory-bound floor: read every element of X once, in the row chunks
+// the training pass uses, split over `threads` threads.
+double StreamOnceMs(const PackedMatrix& x, int threads, int reps) {
+  const Eigen::Index n = x.rows(), d = x.cols();
+  std::vector<double> times;
+  std::vector<Eigen::VectorXd> sums(threads, Eigen::VectorXd::Zero(d));
+  for (int r = 0; r < reps; ++r) {
+    const auto t0 = Clock::now();
+    auto work = [&](int t) {
+      Eigen::VectorXd s = Eigen::VectorXd::Zero(d);
+      const Eigen::Index b = n * t / threads, e = n * (t + 1) / threads;
+      for (Eigen::Index i = b; i < e; i += 2048) {
+        const Eigen::Index m = std::min<Eigen::Index>(2048, e - i);
+        s += x.data().middleRows(i, m).colwise().sum().transpose();
+      }
+      sums[t] = s;
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
+    work(0);
+    for (auto& th : pool) th.join();
+    times.push_back(Ms(t0, Clock::now()));
+  }
+  double check = 0;
+  for (const auto& s : sums) check += s.sum();
+  std::printf("  (checksum %.6g)\n", check);
+  return Median(times);
+}
+
+// Straightforward Eigen: one allocation-heavy expression per line of
+// Algorithm 1, plus the objective computed directly.
+double NaiveMs(const PackedMatrix& xp, int k, int reps) {
+  const Eigen::MatrixXd x = xp.data();
+  Eigen::MatrixXd u = Eigen::MatrixXd::Random(x.rows(), k).cwiseAbs();
+  u = u.array().colwise() / u.rowwise().norm().array();
+  Eigen::MatrixXd v = Eigen::MatrixXd::Random(k, x.cols()).cwiseAbs();
+  const double alpha = 0.01;
+  double xi = 1e-3, objective = 0;
+  std::vector<double> times;
+  for (int r = 0; r < reps; ++r) {
+    const auto t0 = Clock::now();
+    u = u - xi * (u * v - x) * v.transpose();
+    u = u.cwiseMax(0.0);
+    u = u.array().colwise() / u.rowwise().norm().cwiseMax(1e-300).array();
+    v = v.array() * (u.transpose() * x).array() /
+        ((u.transpose() * u * v).array() + alpha);
+    objective = 0.5 * (x - u * v).squaredNorm() + alpha * v.sum();
+    times.push_back(Ms(t0, Clock::now()));
+  }
+  std::printf("  (naive objective %.6g)\n", objective);
+  return Median(times);
+}
+
+struct Timing {
+  double ms_per_iter;
+  int iterations;
+  double final_objective;
+};
+
+Timing TimeAlgorithm1(const PackedMatrix& x, int k, int threads,
+                      toonstyle::nnsf::StepRule rule, int warmup, int iters) {
+  toonstyle::nnsf::NnsfOptions o;
+  o.rank = k;
+  o.num_threads = threads;
+  o.step_rule = rule;
+  o.tol = 0;  // time a fixed number of iterations
+  o.max_iter = warmup + iters;
+  std::vector<Clock::time_point> stamps;
+  toonstyle::nnsf::Factors f;
+  auto cb = [&](std::string_view, const toonstyle::nnsf::IterationRecord&) {
+    stamps.push_back(Clock::now());
+    return true;
+  };
+  auto s = toonstyle::nnsf::SparseCode(x, o, &f, cb, "bench");
+  if (!s.ok()) {
+    std::fprintf(stderr, "SparseCode failed: %s\n", s.status().ToString().c_str());
+    std::exit(1);
+  }
+  std::vector<double> per;
+  for (size_t i = warmup + 1; i < stamps.size(); ++i) per.push_back(Ms(stamps[i - 1], stamps[i]));
+  return {Median(per), s->iterations, s->final_objective};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Eigen::Index rows = 385000;
+  int iters = 20, max_threads = 2;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (!std::strcmp(argv[i], "--rows")) rows = std::atol(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--iters")) iters = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--threads")) max_threads = std::atoi(argv[i + 1]);
+  }
+  const int d = 34, k = 16, warmup = 3;
+  auto packed = PackedMatrix::Create(MakeData(rows, d, k), "bench X");
+  if (!packed.ok()) return 1;
+  std::printf("NNSF bench: X %ld by %d float64 (%.1f MB), k = %d, kernel %s, hw threads %u\n",
+              static_cast<long>(rows), d, rows * d * 8 / 1e6, k, toonstyle::nnsf::KernelName(),
+              std::thread::hardware_concurrency());
+  const double naive = NaiveMs(*packed, k, 5);
+  std::printf("naive Eigen iteration (1 thread):     %8.2f ms\n", naive);
+  for (int t = 1; t <= max_threads; ++t) {
+    const double floor_ms = StreamOnceMs(*packed, t, iters);
+    std::printf("threads %d: stream X once (floor):    %8.2f ms\n", t, floor_ms);
+    for (auto rule : {toonstyle::nnsf::StepRule::kAdaptive, toonstyle::nnsf::StepRule::kLipschitz}) {
+      const Timing tm = TimeAlgorithm1(*packed, k, t, rule, warmup, iters);
+      std::printf(
+          "threads %d: Algorithm 1 (%s) %8.2f ms/iter, %.2fx floor, %.1fx faster than naive "
+          "(C = %.6g after %d iters)\n",
+          t, rule == toonstyle::nnsf::StepRule::kAdaptive ? "adaptive " : "lipschitz",
+          tm.ms_per_iter, tm.ms_per_iter / floor_ms, naive / tm.ms_per_iter, tm.final_objective,
+          tm.iterations);
+    }
+  }
+  return 0;
+}

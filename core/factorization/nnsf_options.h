@@ -1,0 +1,116 @@
+// Options, progress records and summaries shared by Algorithm 1
+// (sparse_coding.h) and the multi-character training (nnsf.h).
+//
+// The model and every shape are written out in shared/docs/nnsf.md; equation
+// numbers below are the paper's (Liang, Xiao & Zhuang 2012). Ceres-style:
+// an Options struct with in-class defaults and IsValid(), a Summary with a
+// termination type instead of exceptions.
+//
+// Thread-safety: plain value types; no internal synchronization.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/status.h"
+
+namespace toonstyle::nnsf {
+
+// How the projected-gradient step xi of Algorithm 1 line 1 is chosen.
+enum class StepRule {
+  kAdaptive,   // Hoyer 2002: grow by step_growth after a decrease, halve and retry after an increase
+  kLipschitz,  // xi = 1 / ||V V^T||_2 each iteration (still halved and retried on an increase)
+};
+
+// How U and V are initialized when the caller does not supply them.
+enum class InitMethod {
+  kRandom,  // seeded uniform U (rows normalized) and V, V scaled to the data (the paper)
+  kNndsvd,  // non-negative double SVD (Boutsidis & Gallopoulos 2008); beyond the paper
+};
+
+struct NnsfOptions {
+  // Which reading of the paper to run. Only "paper" (nnsf.md sections 2-5).
+  std::string mode = "paper";
+  // k, the number of code components (rows of V). nnsf.md allows k != d.
+  int rank = 16;
+  // Sparsity weight on sum(V) (line 4 denominator, Hoyer's lambda). Small
+  // relative to the data: for entries in [0, 3] and d = 34 a row's gradient
+  // scale is ~O(10), so 0.01 sparsifies V without visibly raising the error.
+  double alpha = 0.01;
+  // Weight of the class term of Eq. 5. In paper mode it only scales the
+  // reported objective; W is solved by Eq. 8 after U and V (nnsf.md sec. 4).
+  double beta = 1.0;
+  // Iteration limit of Algorithm 1 (per character, and for the pooled run
+  // see pooled_iter).
+  int max_iter = 300;
+  // Stop when the relative decrease of C in one iteration is below tol.
+  double tol = 1e-6;
+  // Step rule for line 1.
+  StepRule step_rule = StepRule::kAdaptive;
+  // First xi of the adaptive rule; 0 means 1 / ||V V^T||_2 of the initial V,
+  // which is scale-free (the step is relative to the curvature in U).
+  double initial_step = 0.0;
+  // Factor the adaptive step grows by after an accepted step.
+  double step_growth = 1.2;
+  // At most this many halvings per iteration before U is left unchanged.
+  int max_step_halvings = 40;
+  // Seed of every random draw (initialization), so runs are reproducible.
+  uint64_t seed = 42;
+  // Initialization when the caller passes empty factors.
+  InitMethod init = InitMethod::kRandom;
+  // eps of Eq. 8: U~ has rank <= r < k, so U~^T U~ needs a ridge.
+  double ridge = 1e-6;
+  // Eq. 6 weights psi_1..psi_r; empty means all 1 (P is a projector).
+  std::vector<double> psi;
+  // Iterations of the pooled factorization that initializes every V_c (sec. 5).
+  int pooled_iter = 200;
+  // Iterations of lines 1-3 with V fixed when encoding a new clip.
+  int encode_iter = 200;
+  // Worker threads for the row passes; 1 = the single-threaded path. Results
+  // do not depend on it (fixed row chunks reduced in a fixed order).
+  int num_threads = 1;
+
+  // True if the options are usable; otherwise *error says which field.
+  bool IsValid(std::string* error) const;
+};
+
+// One iteration of Algorithm 1 (iteration 0 is never recorded; see
+// Summary::initial_objective).
+struct IterationRecord {
+  int iteration = 0;
+  double objective = 0;       // C restricted to this matrix: reconstruction + sparsity
+  double reconstruction = 0;  // 1/2 ||X - U V||_F^2
+  double sparsity = 0;        // alpha * sum(V)
+  double step = 0;            // the xi that was accepted (0 if U was left unchanged)
+};
+
+enum class TerminationType { kConverged, kMaxIterations, kCancelled, kFailed };
+
+struct Summary {
+  TerminationType termination = TerminationType::kFailed;
+  std::string message;
+  int iterations = 0;
+  std::vector<IterationRecord> history;  // one record per iteration, in order
+  double initial_objective = 0;
+  double final_objective = 0;
+  double seconds = 0;
+  std::string BriefReport() const;
+};
+
+// Called once per iteration; stage is e.g. "pooled", "character 3",
+// "encode", "class term". Returning false cancels (kCancelled).
+using ProgressCallback =
+    std::function<bool(std::string_view stage, const IterationRecord&)>;
+
+std::string_view TerminationTypeName(TerminationType t);
+
+// Input checks shared by the entry points. `what` names the matrix in the
+// message, e.g. "X of character 2"; errors name the row and column.
+absl::Status CheckFiniteNonNegative(const Eigen::MatrixXd& m, std::string_view what);
+
+}  // namespace toonstyle::nnsf

@@ -1,0 +1,78 @@
+// Threading, chunking and kernel dispatch of the row pass (row_pass.h).
+#include "core/factorization/row_pass.h"
+
+#include <algorithm>
+#include <thread>
+
+namespace toonstyle::nnsf::internal {
+namespace generic_kernel { ChunkKernelFn Get(); }
+namespace avx2_kernel { ChunkKernelFn Get(); }
+
+namespace {
+
+// Rows per chunk: fixed (not derived from the thread count) so the order of
+// the floating-point sums, hence the result, is the same for any threads.
+// 2048 rows keep a chunk's partial sums (k*d + k*k doubles) negligible next
+// to its data.
+constexpr int64_t kChunkRows = 2048;
+
+struct Kernel {
+  ChunkKernelFn fn;
+  const char* name;
+};
+
+Kernel SelectKernel() {
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))
+    return {avx2_kernel::Get(), "avx2+fma"};
+#endif
+  return {generic_kernel::Get(), "generic"};
+}
+
+const Kernel& TheKernel() {
+  static const Kernel kernel = SelectKernel();
+  return kernel;
+}
+
+}  // namespace
+
+const char* RowPassKernelName() { return TheKernel().name; }
+
+void RunRowPass(const RowPassArgs& args, int num_threads, RowPassResult* out) {
+  const int k = args.k, d = args.d;
+  const int64_t chunks = std::max<int64_t>(1, (args.n + kChunkRows - 1) / kChunkRows);
+  const int64_t per_chunk = static_cast<int64_t>(d) * k + static_cast<int64_t>(k) * k;
+  std::vector<double> partial(static_cast<size_t>(chunks * per_chunk));
+  const ChunkKernelFn fn = TheKernel().fn;
+  auto work = [&](int64_t c0, int64_t c1) {
+    for (int64_t c = c0; c < c1; ++c) {
+      double* at = partial.data() + c * per_chunk;
+      fn(args, c * kChunkRows, std::min(args.n, (c + 1) * kChunkRows), at,
+         at + static_cast<int64_t>(d) * k);
+    }
+  };
+  const int threads = static_cast<int>(std::min<int64_t>(std::max(1, num_threads), chunks));
+  if (threads == 1) {
+    work(0, chunks);
+  } else {
+    std::vector<std::thread> pool;
+    pool.reserve(threads - 1);
+    for (int t = 1; t < threads; ++t)
+      pool.emplace_back(work, chunks * t / threads, chunks * (t + 1) / threads);
+    work(0, chunks / threads);
+    for (auto& th : pool) th.join();
+  }
+  // Reduce in chunk order; A comes out transposed from the kernel.
+  out->a.assign(static_cast<size_t>(k) * d, 0.0);
+  out->b.assign(static_cast<size_t>(k) * k, 0.0);
+  for (int64_t c = 0; c < chunks; ++c) {
+    const double* at = partial.data() + c * per_chunk;
+    const double* b = at + static_cast<int64_t>(d) * k;
+    for (int j = 0; j < d; ++j)
+      for (int l = 0; l < k; ++l) out->a[l * d + j] += at[j * k + l];
+    for (int i = 0; i < k * k; ++i) out->b[i] += b[i];
+  }
+}
+
+}  // namespace toonstyle::nnsf::internal

@@ -1,0 +1,240 @@
+// Tests of Algorithm 1 (sparse_coding.h): monotone objective, constraints,
+// reproducibility, thread independence, recovery, sparsity, encoding,
+// cancellation and input validation.
+#include "core/factorization/sparse_coding.h"
+
+#include <cmath>
+#include <limits>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "tests/unit/factorization/test_problems.h"
+
+namespace toonstyle::nnsf {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::MakePlanted;
+using testing::Uniform;
+
+constexpr double kUnitNormTol = 1e-12;
+// The objective is evaluated by the trace identity; allow rounding of that
+// size when comparing with a direct evaluation.
+constexpr double kIdentityRelTol = 1e-9;
+
+void ExpectValidFactors(const Factors& f) {
+  ASSERT_TRUE(f.U.allFinite());
+  ASSERT_TRUE(f.V.allFinite());
+  EXPECT_GE(f.U.minCoeff(), 0.0);
+  EXPECT_GE(f.V.minCoeff(), 0.0);
+  for (Eigen::Index i = 0; i < f.U.rows(); ++i)
+    ASSERT_NEAR(f.U.row(i).norm(), 1.0, kUnitNormTol) << "row " << i;
+}
+
+void ExpectMonotone(const Summary& s) {
+  double prev = s.initial_objective;
+  for (const IterationRecord& r : s.history) {
+    ASSERT_LE(r.objective, prev) << "iteration " << r.iteration;
+    prev = r.objective;
+  }
+}
+
+TEST(SparseCode, ObjectiveNeverIncreasesOverRandomProblemsBothRules) {
+  for (StepRule rule : {StepRule::kAdaptive, StepRule::kLipschitz}) {
+    for (int trial = 0; trial < 50; ++trial) {
+      std::mt19937_64 rng(1000 + trial);
+      const int n = 20 + trial % 30, d = 5 + trial % 11;
+      const Eigen::MatrixXd x = Uniform(n, d, &rng, 0, 3);
+      NnsfOptions o;
+      o.rank = 1 + trial % (2 * d);
+      o.alpha = 0.05 * (trial % 4);
+      o.step_rule = rule;
+      o.max_iter = 60;
+      o.seed = trial;
+      o.init = trial % 3 == 0 ? InitMethod::kNndsvd : InitMethod::kRandom;
+      Factors f;
+      absl::StatusOr<Summary> s = SparseCode(x, o, &f);
+      ASSERT_TRUE(s.ok()) << s.status();
+      ASSERT_NE(s->termination, TerminationType::kFailed) << s->message;
+      ASSERT_FALSE(s->history.empty());
+      ExpectMonotone(*s);
+      ExpectValidFactors(f);
+      EXPECT_LT(s->final_objective, s->initial_objective) << "trial " << trial;
+      // The recorded objective (trace identity) matches a direct evaluation.
+      const double direct = ReconstructionTerm(x, f.U, f.V) + o.alpha * f.V.sum();
+      EXPECT_NEAR(s->final_objective, direct, kIdentityRelTol * x.squaredNorm());
+    }
+  }
+}
+
+TEST(SparseCode, SameSeedBitIdenticalOtherSeedDifferent) {
+  std::mt19937_64 rng(3);
+  const Eigen::MatrixXd x = Uniform(200, 12, &rng, 0, 3);
+  NnsfOptions o;
+  o.rank = 5;
+  o.max_iter = 40;
+  Factors a, b, c;
+  ASSERT_TRUE(SparseCode(x, o, &a).ok());
+  ASSERT_TRUE(SparseCode(x, o, &b).ok());
+  o.seed = 43;
+  ASSERT_TRUE(SparseCode(x, o, &c).ok());
+  EXPECT_TRUE((a.U.array() == b.U.array()).all());
+  EXPECT_TRUE((a.V.array() == b.V.array()).all());
+  EXPECT_GT((a.V - c.V).norm(), 1e-6);
+}
+
+TEST(SparseCode, TwoThreadsAgreeWithOneThread) {
+  std::mt19937_64 rng(5);
+  // More rows than one chunk (2048) so the threads really split the work.
+  const Eigen::MatrixXd x = Uniform(9000, 34, &rng, 0, 3);
+  NnsfOptions o;
+  o.rank = 16;
+  o.max_iter = 15;
+  Factors one, two;
+  ASSERT_TRUE(SparseCode(x, o, &one).ok());
+  o.num_threads = 2;
+  absl::StatusOr<Summary> s = SparseCode(x, o, &two);
+  ASSERT_TRUE(s.ok());
+  EXPECT_LE((one.U - two.U).cwiseAbs().maxCoeff(), 1e-10);
+  EXPECT_LE((one.V - two.V).cwiseAbs().maxCoeff(), 1e-10);
+  ExpectValidFactors(two);
+}
+
+TEST(SparseCode, RecoversPlantedLowRankMatrix) {
+  const auto p = MakePlanted(300, 4, 12, 11);
+  NnsfOptions o;
+  o.rank = 4;
+  o.alpha = 0;
+  o.max_iter = 3000;
+  o.tol = 1e-12;
+  o.init = InitMethod::kNndsvd;
+  Factors f;
+  absl::StatusOr<Summary> s = SparseCode(p.X, o, &f);
+  ASSERT_TRUE(s.ok());
+  ExpectMonotone(*s);
+  ASSERT_GE(s->history.size(), 2u);
+  EXPECT_LT(s->history.back().reconstruction, 1e-2 * s->history.front().reconstruction);
+  const double rel = (p.X - f.U * f.V).norm() / p.X.norm();
+  EXPECT_LT(rel, 1e-2) << s->BriefReport();
+}
+
+TEST(SparseCode, LargerAlphaGivesSparserV) {
+  std::mt19937_64 rng(8);
+  const auto p = MakePlanted(400, 6, 20, 8);
+  NnsfOptions o;
+  o.rank = 8;
+  o.max_iter = 300;
+  double prev_mean = std::numeric_limits<double>::infinity();
+  for (double alpha : {0.0, 1.0, 10.0}) {
+    o.alpha = alpha;
+    Factors f;
+    ASSERT_TRUE(SparseCode(p.X, o, &f).ok());
+    const double mean = f.V.mean();
+    EXPECT_LT(mean, prev_mean) << "alpha " << alpha;
+    prev_mean = mean;
+  }
+}
+
+TEST(SparseCode, CallbackCancelsEarly) {
+  std::mt19937_64 rng(9);
+  const Eigen::MatrixXd x = Uniform(50, 8, &rng, 0, 3);
+  NnsfOptions o;
+  o.rank = 4;
+  o.tol = 0;
+  int calls = 0;
+  Factors f;
+  absl::StatusOr<Summary> s = SparseCode(x, o, &f, [&](std::string_view stage, const IterationRecord&) {
+    EXPECT_EQ(stage, "sparse code");
+    return ++calls < 5;
+  });
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(s->termination, TerminationType::kCancelled);
+  EXPECT_EQ(s->iterations, 5);
+  EXPECT_EQ(calls, 5);
+  ExpectValidFactors(f);
+}
+
+TEST(SparseCode, ConvergesBeforeMaxIterWithLooseTol) {
+  std::mt19937_64 rng(10);
+  const Eigen::MatrixXd x = Uniform(60, 8, &rng, 0, 3);
+  NnsfOptions o;
+  o.rank = 3;
+  o.tol = 1e-3;
+  o.max_iter = 5000;
+  Factors f;
+  absl::StatusOr<Summary> s = SparseCode(x, o, &f);
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(s->termination, TerminationType::kConverged) << s->BriefReport();
+  EXPECT_LT(s->iterations, 5000);
+}
+
+TEST(EncodeFixedV, ReachesNearZeroErrorOnRowsFromThatV) {
+  std::mt19937_64 rng(12);
+  const Eigen::MatrixXd v = Uniform(5, 16, &rng);
+  const Eigen::MatrixXd u0 = testing::SparseUnitRows(120, 5, &rng);
+  const Eigen::MatrixXd x = u0 * v;
+  NnsfOptions o;
+  o.encode_iter = 2000;
+  o.tol = 1e-14;
+  Eigen::MatrixXd u;
+  absl::StatusOr<Summary> s = EncodeFixedV(x, v, o, &u);
+  ASSERT_TRUE(s.ok()) << s.status();
+  ExpectMonotone(*s);
+  ExpectValidFactors({u, v});
+  EXPECT_LT((x - u * v).norm() / x.norm(), 1e-4) << s->BriefReport();
+}
+
+TEST(SparseCode, RejectsInvalidInputsWithMessages) {
+  std::mt19937_64 rng(13);
+  Eigen::MatrixXd x = Uniform(10, 6, &rng);
+  NnsfOptions o;
+  o.rank = 3;
+  Factors f;
+  Eigen::MatrixXd bad = x;
+  bad(4, 2) = std::nan("");
+  auto s = SparseCode(bad, o, &f);
+  ASSERT_FALSE(s.ok());
+  EXPECT_THAT(s.status().message(), HasSubstr("row 4, column 2"));
+  bad = x;
+  bad(7, 1) = -0.5;
+  s = SparseCode(bad, o, &f);
+  ASSERT_FALSE(s.ok());
+  EXPECT_THAT(s.status().message(), HasSubstr("negative"));
+  EXPECT_THAT(s.status().message(), HasSubstr("row 7, column 1"));
+  bad(7, 1) = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(SparseCode(bad, o, &f).ok());
+  EXPECT_FALSE(SparseCode(Eigen::MatrixXd(0, 6), o, &f).ok());
+
+  Factors wrong{Eigen::MatrixXd::Ones(10, 2), Eigen::MatrixXd::Ones(3, 6)};
+  s = SparseCode(x, o, &wrong);
+  ASSERT_FALSE(s.ok());
+  EXPECT_THAT(s.status().message(), HasSubstr("initial U"));
+  wrong = {Eigen::MatrixXd::Ones(10, 3), Eigen::MatrixXd::Ones(3, 5)};
+  EXPECT_THAT(SparseCode(x, o, &wrong).status().message(), HasSubstr("initial V"));
+
+  NnsfOptions bad_o = o;
+  bad_o.mode = "coupled";
+  EXPECT_THAT(SparseCode(x, bad_o, &f).status().message(), HasSubstr("mode"));
+  bad_o = o;
+  bad_o.rank = 0;
+  EXPECT_THAT(SparseCode(x, bad_o, &f).status().message(), HasSubstr("rank"));
+  bad_o.rank = 25;  // > 4 d
+  EXPECT_THAT(SparseCode(x, bad_o, &f).status().message(), HasSubstr("rank"));
+  bad_o = o;
+  bad_o.alpha = -1;
+  EXPECT_THAT(SparseCode(x, bad_o, &f).status().message(), HasSubstr("alpha"));
+  bad_o = o;
+  bad_o.num_threads = 0;
+  EXPECT_THAT(SparseCode(x, bad_o, &f).status().message(), HasSubstr("num_threads"));
+  std::string error;
+  EXPECT_TRUE(o.IsValid(&error));
+
+  Eigen::MatrixXd u;
+  EXPECT_THAT(EncodeFixedV(x, Eigen::MatrixXd::Ones(3, 5), o, &u).status().message(),
+              HasSubstr("V is 3 by 5"));
+  EXPECT_FALSE(EncodeFixedV(x, -Eigen::MatrixXd::Ones(3, 6), o, &u).ok());
+}
+
+}  // namespace
+}  // namespace toonstyle::nnsf
