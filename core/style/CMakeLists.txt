@@ -1,0 +1,5 @@
+toonstyle_add_library(style
+  SOURCES style_model.cc translate.cc
+  PUBLIC_DEPS toonstyle::skeleton toonstyle::factorization toonstyle::store
+              Eigen3::Eigen absl::status absl::statusor nlohmann_json::nlohmann_json
+  PRIVATE_DEPS absl::strings)

@@ -1,0 +1,134 @@
+// Style translation (nnsf.md section 5): X~ = U_src V_tgt, mapped back into
+// the target character's proportions.
+#include <cmath>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "core/factorization/sparse_coding.h"
+#include "core/style/style_model.h"
+
+namespace toonstyle::style {
+namespace {
+
+// Sum of bone lengths: a size measure to scale root motion between bodies.
+double BodySize(const BodyProportion& p) {
+  double s = 0;
+  for (int j = 1; j < kNumJoints; ++j) s += p.bone_length[j];
+  return s;
+}
+
+struct Encoded {
+  UnifiedSequence unified;
+  EncodeResult codes;
+};
+
+absl::StatusOr<Encoded> EncodeSequence(const StyleModel& model,
+                                       const SkeletonSequence& seq, int c,
+                                       int encode_iter) {
+  if (absl::Status st = ValidateSequence(seq); !st.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("sequence: ", st.message()));
+  }
+  if (absl::Status st = RequireComplete(seq); !st.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("sequence: ", st.message()));
+  }
+  if (seq.num_frames() == 0) {
+    return absl::InvalidArgumentError("sequence: no frames");
+  }
+  if (seq.space == CoordinateSpace::kTemplate) {
+    return absl::InvalidArgumentError(
+        "sequence is already in template space; pass it in the character's "
+        "own proportions");
+  }
+  absl::StatusOr<Unifier> unifier = Unifier::Create(model.proportions[c]);
+  if (!unifier.ok()) return unifier.status();
+  absl::StatusOr<UnifiedSequence> u = unifier->ToTemplate(seq);
+  if (!u.ok()) return u.status();
+  absl::StatusOr<Eigen::MatrixXd> X = ToFeatures(model.feature_map, u->templ);
+  if (!X.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "sequence does not fit the model's feature box after unification to '",
+        model.characters[c], "' (is it that character's motion?): ",
+        X.status().message()));
+  }
+  nnsf::NnsfOptions opts = model.options;
+  if (encode_iter > 0) opts.encode_iter = encode_iter;
+  Encoded out;
+  absl::StatusOr<nnsf::Summary> s =
+      nnsf::EncodeFixedV(*X, model.factors.V[c], opts, &out.codes.codes);
+  if (!s.ok()) return s.status();
+  out.codes.objective = s->final_objective;
+  out.codes.iterations = s->iterations;
+  out.unified = std::move(*u);
+  return out;
+}
+
+}  // namespace
+
+absl::StatusOr<EncodeResult> Encode(const StyleModel& model,
+                                    const SkeletonSequence& sequence,
+                                    std::string_view character,
+                                    int encode_iter) {
+  absl::StatusOr<int> c = model.CharacterIndex(
+      character.empty() ? std::string_view(sequence.character) : character);
+  if (!c.ok()) return c.status();
+  absl::StatusOr<Encoded> e = EncodeSequence(model, sequence, *c, encode_iter);
+  if (!e.ok()) return e.status();
+  return std::move(e->codes);
+}
+
+absl::StatusOr<TranslateResult> Translate(const StyleModel& model,
+                                          const SkeletonSequence& source,
+                                          std::string_view source_character,
+                                          std::string_view target_character,
+                                          const TranslateOptions& options) {
+  absl::StatusOr<int> src = model.CharacterIndex(
+      source_character.empty() ? std::string_view(source.character)
+                               : source_character);
+  if (!src.ok()) return src.status();
+  absl::StatusOr<int> tgt = model.CharacterIndex(target_character);
+  if (!tgt.ok()) return tgt.status();
+
+  absl::StatusOr<Encoded> e =
+      EncodeSequence(model, source, *src, options.encode_iter);
+  if (!e.ok()) return e.status();
+
+  // X~ = U_src V_tgt, then the inverse affine map into template coordinates.
+  const Eigen::MatrixXd features =
+      nnsf::TranslateCodes(e->codes.codes, model.factors.V[*tgt]);
+  const Eigen::MatrixXd templ = FromFeatures(model.feature_map, features);
+
+  // Root motion: the source's trajectory, its displacement scaled by the
+  // size ratio of the two bodies (in their own units).
+  const double ratio =
+      BodySize(model.proportions[*tgt]) / BodySize(model.proportions[*src]);
+  Eigen::MatrixXd root = e->unified.root;
+  const Eigen::RowVector2d origin = root.row(0);
+  for (Eigen::Index f = 0; f < root.rows(); ++f) {
+    root.row(f) = origin + (root.row(f) - origin) * ratio;
+  }
+
+  absl::StatusOr<Unifier> target = Unifier::Create(model.proportions[*tgt]);
+  if (!target.ok()) return target.status();
+  absl::StatusOr<SkeletonSequence> out =
+      target->FromTemplatePoints(templ, root, e->unified.original_space);
+  if (!out.ok()) return out.status();
+
+  TranslateResult result;
+  result.sequence = std::move(*out);
+  result.sequence.character = model.characters[*tgt];
+  result.sequence.motion_class = source.motion_class;
+  result.sequence.fps = source.fps;
+  result.sequence.unit = model.units[*tgt].empty() ? source.unit : model.units[*tgt];
+  result.sequence.image_width = source.image_width;
+  result.sequence.image_height = source.image_height;
+
+  result.template_sequence = e->unified.templ;
+  result.template_sequence.points = templ;
+  result.template_sequence.confidence.setOnes(templ.rows(), kNumJoints);
+  result.template_sequence.character = model.characters[*tgt];
+  result.encode_objective = e->codes.objective;
+  result.encode_iterations = e->codes.iterations;
+  return result;
+}
+
+}  // namespace toonstyle::style
