@@ -10,6 +10,7 @@ toonstyle_add_library(store
     npy.cc
     model_repository.cc
     dataset_store.cc
+    sqlite_util.cc
     sqlite_dataset_store.cc
   PUBLIC_DEPS
     Eigen3::Eigen

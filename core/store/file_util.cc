@@ -2,6 +2,7 @@
 #include "core/store/file_util.h"
 
 #include <fcntl.h>
+#include <stdio.h>  // renameat2
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -103,6 +104,32 @@ absl::StatusOr<std::string> ReadWholeFile(const std::filesystem::path& path) {
     out.append(buf, static_cast<size_t>(n));
   }
   ::close(fd);
+  return out;
+}
+
+int RenameNoReplace(const std::filesystem::path& from,
+                    const std::filesystem::path& to) {
+  if (::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(),
+                  RENAME_NOREPLACE) == 0) {
+    return 0;
+  }
+  if (errno != EINVAL && errno != ENOSYS) return errno;
+  if (::mkdir(to.c_str(), 0755) != 0) return errno;
+  return ::rename(from.c_str(), to.c_str()) == 0 ? 0 : errno;
+}
+
+absl::StatusOr<std::vector<std::pair<std::string, bool>>> ListDir(
+    const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::vector<std::pair<std::string, bool>> out;
+  std::filesystem::directory_iterator it(dir, ec);
+  if (ec) return ErrnoStatus(ec.value(), "cannot list", dir);
+  for (; it != std::filesystem::directory_iterator(); it.increment(ec)) {
+    if (ec) return ErrnoStatus(ec.value(), "cannot list", dir);
+    std::error_code ec2;
+    out.emplace_back(it->path().filename().string(), it->is_directory(ec2));
+  }
+  if (ec) return ErrnoStatus(ec.value(), "cannot list", dir);
   return out;
 }
 

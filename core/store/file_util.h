@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -27,6 +29,17 @@ absl::Status SyncDirectory(const std::filesystem::path& dir);
 
 // The whole file; NotFound when it does not exist.
 absl::StatusOr<std::string> ReadWholeFile(const std::filesystem::path& path);
+
+// Renames directory `from` to `to` unless `to` exists: returns 0, or errno
+// (EEXIST/ENOTEMPTY when `to` exists). Uses renameat2(RENAME_NOREPLACE);
+// where the file system lacks it, reserves `to` with an exclusive mkdir and
+// renames over the empty reservation.
+int RenameNoReplace(const std::filesystem::path& from,
+                    const std::filesystem::path& to);
+
+// Entries of `dir` as (name, is_directory); NotFound if `dir` is missing.
+absl::StatusOr<std::vector<std::pair<std::string, bool>>> ListDir(
+    const std::filesystem::path& dir);
 
 // `errno` as a status with a message naming `what` and `path`.
 absl::Status ErrnoStatus(int err, std::string_view what,

@@ -4,8 +4,6 @@
 #include "core/store/model_repository.h"
 
 #include <openssl/evp.h>
-#include <stdio.h>  // renameat2
-#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -16,7 +14,6 @@
 #include <random>
 #include <set>
 
-#include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "core/store/file_util.h"
@@ -72,35 +69,6 @@ std::string RandomHex() {
   std::random_device rd;
   const uint64_t r = (uint64_t{rd()} << 32) ^ rd();
   return absl::StrCat(::getpid(), "-", absl::Hex(r, absl::kZeroPad16));
-}
-
-// 0 or errno. EEXIST/ENOTEMPTY mean `to` exists (someone else's version).
-int RenameNoReplace(const fs::path& from, const fs::path& to) {
-  if (::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(),
-                  RENAME_NOREPLACE) == 0) {
-    return 0;
-  }
-  if (errno != EINVAL && errno != ENOSYS) return errno;
-  // The file system lacks RENAME_NOREPLACE: reserve the name with an
-  // exclusive mkdir, then rename over the (empty) reservation.
-  if (::mkdir(to.c_str(), 0755) != 0) return errno;
-  return ::rename(from.c_str(), to.c_str()) == 0 ? 0 : errno;
-}
-
-// Directory entries as (name, is_directory); NotFound if `dir` is missing.
-absl::StatusOr<std::vector<std::pair<std::string, bool>>> ListDir(
-    const fs::path& dir) {
-  std::error_code ec;
-  std::vector<std::pair<std::string, bool>> out;
-  fs::directory_iterator it(dir, ec);
-  if (ec) return ErrnoStatus(ec.value(), "cannot list", dir);
-  for (; it != fs::directory_iterator(); it.increment(ec)) {
-    if (ec) return ErrnoStatus(ec.value(), "cannot list", dir);
-    std::error_code ec2;
-    out.emplace_back(it->path().filename().string(), it->is_directory(ec2));
-  }
-  if (ec) return ErrnoStatus(ec.value(), "cannot list", dir);
-  return out;
 }
 
 // A committed version's directory name: digits, no leading zero, fits.

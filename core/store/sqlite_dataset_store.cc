@@ -14,6 +14,7 @@
 #include "core/store/blob.h"
 #include "core/store/dataset_store.h"
 #include "core/store/names.h"
+#include "core/store/sqlite_util.h"
 #include "core/store/strings.h"
 
 namespace toonstyle::store {
@@ -45,96 +46,6 @@ CREATE TABLE sequences(
 CREATE INDEX sequences_by_dataset ON sequences(dataset_id, id);
 )sql";
 
-absl::Status SqlError(sqlite3* db, int rc, std::string_view what) {
-  const std::string msg =
-      absl::StrCat("sqlite: ", Sv(what), ": ", sqlite3_errmsg(db), " (code ", rc, ")");
-  switch (rc & 0xff) {
-    case SQLITE_NOTADB:
-    case SQLITE_CORRUPT:
-      return absl::DataLossError(msg);
-    case SQLITE_BUSY:
-    case SQLITE_LOCKED:
-      return absl::UnavailableError(msg);
-    case SQLITE_CONSTRAINT:
-      return absl::FailedPreconditionError(msg);
-    default:
-      return absl::InternalError(msg);
-  }
-}
-
-// A prepared statement, finalized on scope exit.
-class Stmt {
- public:
-  Stmt(sqlite3* db, const char* sql) : db_(db) {
-    rc_ = sqlite3_prepare_v2(db, sql, -1, &s_, nullptr);
-  }
-  ~Stmt() { sqlite3_finalize(s_); }
-  Stmt(const Stmt&) = delete;
-  Stmt& operator=(const Stmt&) = delete;
-
-  absl::Status status() const {
-    return rc_ == SQLITE_OK ? absl::OkStatus() : SqlError(db_, rc_, "prepare");
-  }
-  Stmt& Bind(int i, int64_t v) { return Check(sqlite3_bind_int64(s_, i, v)); }
-  Stmt& Bind(int i, double v) { return Check(sqlite3_bind_double(s_, i, v)); }
-  Stmt& Bind(int i, std::string_view v) {
-    return Check(sqlite3_bind_text(s_, i, v.data(), static_cast<int>(v.size()),
-                                   SQLITE_TRANSIENT));
-  }
-  Stmt& BindBlob(int i, std::string_view v) {
-    return Check(sqlite3_bind_blob64(s_, i, v.empty() ? "" : v.data(),
-                                     v.size(), SQLITE_TRANSIENT));
-  }
-  // True while a row is available; errors land in status().
-  bool Step() {
-    if (rc_ != SQLITE_OK && rc_ != SQLITE_ROW) return false;
-    const int rc = sqlite3_step(s_);
-    if (rc == SQLITE_ROW) return true;
-    rc_ = rc == SQLITE_DONE ? SQLITE_OK : rc;
-    return false;
-  }
-  absl::Status Run() {  // a statement without result rows
-    while (Step()) {
-    }
-    return rc_ == SQLITE_OK ? absl::OkStatus() : SqlError(db_, rc_, "step");
-  }
-  // Ready to bind and run again (bindings are overwritten by the caller).
-  void Reset() {
-    if (s_ != nullptr) sqlite3_reset(s_);
-    if (s_ != nullptr) rc_ = SQLITE_OK;
-  }
-  int64_t Int(int c) const { return sqlite3_column_int64(s_, c); }
-  double Double(int c) const { return sqlite3_column_double(s_, c); }
-  std::string Text(int c) const {
-    const unsigned char* t = sqlite3_column_text(s_, c);
-    return t == nullptr ? std::string()
-                        : std::string(reinterpret_cast<const char*>(t),
-                                      sqlite3_column_bytes(s_, c));
-  }
-  std::string_view Blob(int c) const {
-    const void* b = sqlite3_column_blob(s_, c);
-    const int n = sqlite3_column_bytes(s_, c);
-    return b == nullptr ? std::string_view()
-                        : std::string_view(static_cast<const char*>(b), n);
-  }
-
- private:
-  Stmt& Check(int rc) {
-    if (rc != SQLITE_OK && rc_ == SQLITE_OK) rc_ = rc;
-    return *this;
-  }
-  sqlite3* db_;
-  sqlite3_stmt* s_ = nullptr;
-  int rc_ = SQLITE_OK;
-};
-
-absl::Status Exec(sqlite3* db, const char* sql) {
-  char* err = nullptr;
-  const int rc = sqlite3_exec(db, sql, nullptr, nullptr, &err);
-  sqlite3_free(err);
-  return rc == SQLITE_OK ? absl::OkStatus() : SqlError(db, rc, sql);
-}
-
 class SqliteDatasetStore final : public DatasetStore {
  public:
   explicit SqliteDatasetStore(sqlite3* db) : db_(db) {}
@@ -161,7 +72,7 @@ class SqliteDatasetStore final : public DatasetStore {
       return absl::AlreadyExistsError(
           absl::StrCat("dataset '", Sv(name), "' already exists"));
     }
-    Stmt s(db_, "INSERT INTO datasets(name) VALUES(?)");
+    SqlStmt s(db_, "INSERT INTO datasets(name) VALUES(?)");
     s.Bind(1, name);
     return s.Run();
   }
@@ -190,7 +101,7 @@ class SqliteDatasetStore final : public DatasetStore {
     std::lock_guard<std::mutex> lock(mu_);
     std::vector<std::string> names;
     {
-      Stmt s(db_, "SELECT name FROM datasets ORDER BY name");
+      SqlStmt s(db_, "SELECT name FROM datasets ORDER BY name");
       while (s.Step()) names.push_back(s.Text(0));
       if (!s.status().ok()) return s.status();
     }
@@ -217,7 +128,7 @@ class SqliteDatasetStore final : public DatasetStore {
     std::lock_guard<std::mutex> lock(mu_);
     absl::StatusOr<int64_t> id = FindDataset(dataset);
     if (!id.ok()) return id.status();
-    Stmt s(db_,
+    SqlStmt s(db_,
            "SELECT id, character, motion_class, num_frames, fps FROM sequences "
            "WHERE dataset_id = ? ORDER BY id");
     s.Bind(1, *id);
@@ -238,7 +149,7 @@ class SqliteDatasetStore final : public DatasetStore {
     std::lock_guard<std::mutex> lock(mu_);
     absl::StatusOr<int64_t> id = FindDataset(dataset);
     if (!id.ok()) return id.status();
-    Stmt s(db_,
+    SqlStmt s(db_,
            "SELECT id, character, motion_class, fps, space, unit, image_width, "
            "image_height, num_frames, points_cols, confidence_rows, "
            "confidence_cols, points, confidence FROM sequences "
@@ -260,10 +171,10 @@ class SqliteDatasetStore final : public DatasetStore {
     absl::StatusOr<int64_t> id = FindDataset(name);
     if (!id.ok()) return id.status();
     if (absl::Status st = Exec(db_, "BEGIN IMMEDIATE"); !st.ok()) return st;
-    Stmt seqs(db_, "DELETE FROM sequences WHERE dataset_id = ?");
+    SqlStmt seqs(db_, "DELETE FROM sequences WHERE dataset_id = ?");
     absl::Status st = seqs.Bind(1, *id).Run();
     if (st.ok()) {
-      Stmt ds(db_, "DELETE FROM datasets WHERE id = ?");
+      SqlStmt ds(db_, "DELETE FROM datasets WHERE id = ?");
       st = ds.Bind(1, *id).Run();
     }
     absl::Status end = Exec(db_, st.ok() ? "COMMIT" : "ROLLBACK");
@@ -274,7 +185,7 @@ class SqliteDatasetStore final : public DatasetStore {
   absl::Status CreateSchemaInTransaction(const std::filesystem::path& file) {
     int64_t version = 0;
     {
-      Stmt s(db_, "PRAGMA user_version");
+      SqlStmt s(db_, "PRAGMA user_version");
       if (s.Step()) version = s.Int(0);
       if (!s.status().ok()) return s.status();
     }
@@ -289,7 +200,7 @@ class SqliteDatasetStore final : public DatasetStore {
   }
 
   absl::StatusOr<int64_t> FindDataset(std::string_view name) const {
-    Stmt s(db_, "SELECT id FROM datasets WHERE name = ?");
+    SqlStmt s(db_, "SELECT id FROM datasets WHERE name = ?");
     s.Bind(1, name);
     if (s.Step()) return s.Int(0);
     if (!s.status().ok()) return s.status();
@@ -302,7 +213,7 @@ class SqliteDatasetStore final : public DatasetStore {
     DatasetInfo info;
     info.name = std::string(name);
     {
-      Stmt s(db_, "SELECT COUNT(*), COALESCE(SUM(num_frames), 0) "
+      SqlStmt s(db_, "SELECT COUNT(*), COALESCE(SUM(num_frames), 0) "
                   "FROM sequences WHERE dataset_id = ?");
       s.Bind(1, *id);
       if (s.Step()) {
@@ -318,7 +229,7 @@ class SqliteDatasetStore final : public DatasetStore {
       const std::string sql = absl::StrCat("SELECT DISTINCT ", column,
                                            " FROM sequences WHERE dataset_id "
                                            "= ? ORDER BY ", column);
-      Stmt s(db_, sql.c_str());
+      SqlStmt s(db_, sql.c_str());
       s.Bind(1, *id);
       while (s.Step()) dest->push_back(s.Text(0));
       if (!s.status().ok()) return s.status();
@@ -331,12 +242,12 @@ class SqliteDatasetStore final : public DatasetStore {
       bool create_if_missing) {
     absl::StatusOr<int64_t> id = FindDataset(dataset);
     if (!id.ok() && absl::IsNotFound(id.status()) && create_if_missing) {
-      Stmt s(db_, "INSERT INTO datasets(name) VALUES(?)");
+      SqlStmt s(db_, "INSERT INTO datasets(name) VALUES(?)");
       if (absl::Status st = s.Bind(1, dataset).Run(); !st.ok()) return st;
       id = sqlite3_last_insert_rowid(db_);
     }
     if (!id.ok()) return id.status();
-    Stmt s(db_,
+    SqlStmt s(db_,
            "INSERT INTO sequences(dataset_id, character, motion_class, fps, "
            "space, unit, image_width, image_height, num_frames, points_cols, "
            "confidence_rows, confidence_cols, points, confidence) "
@@ -361,7 +272,7 @@ class SqliteDatasetStore final : public DatasetStore {
   }
 
   static absl::StatusOr<SkeletonSequence> RowToSequence(
-      const Stmt& s, std::string_view dataset) {
+      const SqlStmt& s, std::string_view dataset) {
     const int64_t row = s.Int(0);
     auto loss = [&](std::string_view what) {
       return absl::DataLossError(absl::StrCat("dataset '", Sv(dataset),
