@@ -205,17 +205,29 @@ absl::StatusOr<SkeletonRenderer> SkeletonRenderer::Create(
 
   // Everything drawn stays at most `pad` pixels beyond a key point (or the
   // head circle), so shrinking the box by it keeps strokes inside the frame.
-  const double pad = std::max({r.stroke_ / 2, r.joint_radius_,
-                               1.6 * r.joint_radius_}) + 1.0;
+  const double pad = std::max(r.stroke_ / 2, 1.6 * r.joint_radius_) + 1.0;
   const double avail_w =
       std::max(1.0, options.width * (1 - 2 * options.margin) - 2 * pad);
   const double avail_h =
       std::max(1.0, options.height * (1 - 2 * options.margin) - 2 * pad);
-  const double scale = std::min(avail_w / span.x(), avail_h / span.y());
-  r.head_radius_ = std::max(1.6 * r.joint_radius_, head_data * scale);
-  const Eigen::Vector2d centre = 0.5 * (lo + hi);
+  double scale = std::min(avail_w / span.x(), avail_h / span.y());
+  Eigen::Vector2d centre = 0.5 * (lo + hi);
   const bool y_down = sequence.space == CoordinateSpace::kImage;
   const double cx = 0.5 * options.width, cy = 0.5 * options.height;
+  if (options.keep_image_coordinates) {
+    if (!y_down || sequence.image_width <= 0 || sequence.image_height <= 0) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "keep_image_coordinates needs a kImage sequence with a known image "
+          "size; got space %d, image %dx%d",
+          static_cast<int>(sequence.space), sequence.image_width,
+          sequence.image_height));
+    }
+    // Same letterboxing as MakeBackdrop applies to a source-sized backdrop.
+    scale = std::min(static_cast<double>(options.width) / sequence.image_width,
+                     static_cast<double>(options.height) / sequence.image_height);
+    centre = 0.5 * Eigen::Vector2d(sequence.image_width, sequence.image_height);
+  }
+  r.head_radius_ = std::max(1.6 * r.joint_radius_, head_data * scale);
 
   r.pixels_.resize(sequence.num_frames());
   for (int f = 0; f < sequence.num_frames(); ++f) {

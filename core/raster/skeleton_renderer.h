@@ -44,6 +44,11 @@ struct SkeletonRenderOptions {
   cv::Scalar background_color = cv::Scalar(255, 255, 255);
   // Empty border on each side, as a fraction of the image size, in [0, 0.45].
   double margin = 0.08;
+  // kImage sequences with a known image size only: map the source image
+  // rectangle onto the output the way `background` is mapped (scale to fit,
+  // centred) instead of fitting the key points' bounds, so the skeleton
+  // lines up with the source frame used as backdrop.
+  bool keep_image_coordinates = false;
   // Draws the pelvis path of all frames up to the current one.
   bool draw_trail = false;
   // Text drawn in the top-left corner (e.g. character and motion class).

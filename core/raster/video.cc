@@ -5,7 +5,6 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <system_error>
 #include <vector>
 
@@ -75,9 +74,14 @@ class TempDir {
 };
 
 absl::StatusOr<std::string> ReadFile(const fs::path& p) {
+  std::error_code ec;
+  const auto size = fs::file_size(p, ec);
   std::ifstream in(p, std::ios::binary);
-  if (!in) return absl::InternalError("cannot read back " + p.string());
-  return std::string(std::istreambuf_iterator<char>(in), {});
+  if (ec || !in) return absl::InternalError("cannot read back " + p.string());
+  std::string bytes(static_cast<size_t>(size), '\0');
+  in.read(bytes.data(), static_cast<std::streamsize>(size));
+  if (!in) return absl::InternalError("short read of " + p.string());
+  return bytes;
 }
 
 absl::Status ValidateCount(int num_frames) {

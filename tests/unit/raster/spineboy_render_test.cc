@@ -1,6 +1,7 @@
 // Renders real data (the spineboy walk clip's rig bones mapped to the 17 key
 // points, image space) and a generated sample clip. Set
 // TOONSTYLE_PREVIEW_DIR to also write the frames as PNGs for a human look.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -102,6 +103,29 @@ TEST(SpineboyRender, MappedRigFrameDrawsAnUprightFigure) {
   }
   EXPECT_GE(bones_present, 14);
   EXPECT_EQ(inked, bones_present);
+}
+
+TEST(SpineboyRender, KeepImageCoordinatesLinesUpWithTheSourceFrame) {
+  const std::string bones =
+      TOONSTYLE_SHARED_FILE("data/clips/spineboy_walk/bones.json");
+  const std::string map =
+      TOONSTYLE_SHARED_FILE("data/clips/keypoints17_map.json");
+  const SkeletonSequence s = LoadSpineboy(bones, map, "spineboy_walk");
+  SkeletonRenderOptions o;
+  o.width = o.height = 320;  // half the source size
+  o.keep_image_coordinates = true;
+  auto r = SkeletonRenderer::Create(s, o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  for (int j = 0; j < kNumJoints; ++j) {
+    const Eigen::Vector2d src = s.at(5, j);
+    if (!std::isfinite(src.x())) continue;
+    EXPECT_NEAR((r->PixelAt(5, j) - 0.5 * src).norm(), 0.0, 1e-9)
+        << kJointNames[j];
+  }
+  SkeletonSequence world = s;
+  world.space = CoordinateSpace::kWorld;
+  EXPECT_THAT(std::string(SkeletonRenderer::Create(world, o).status().message()),
+              ::testing::HasSubstr("keep_image_coordinates"));
 }
 
 TEST(SpineboyRender, SampleClipRendersWithHeadAboveFeet) {
