@@ -128,9 +128,9 @@ absl::StatusOr<ParsedServerFlags> ParseServerFlags(
       }
       o.port_file = value;
     } else if (name == "log_level") {
-      bool known = false;
-      for (auto l : kLevels) known = known || l == value;
-      if (!known) {
+      bool level_ok = false;
+      for (auto l : kLevels) level_ok = level_ok || l == value;
+      if (!level_ok) {
         return absl::InvalidArgumentError(absl::StrCat(
             "flag --log_level: '", value,
             "' is not one of trace, debug, info, warn, error, off"));

@@ -1,0 +1,180 @@
+#include "services/model/model_core.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "core/skeleton/sequence.h"
+
+namespace toonstyle::service {
+
+absl::StatusOr<std::unique_ptr<ModelCore>> ModelCore::Create(
+    const ModelCoreOptions& options, std::shared_ptr<spdlog::logger> logger) {
+  std::unique_ptr<ModelCore> core(new ModelCore());
+  core->options_ = options;
+  core->logger_ = std::move(logger);
+  std::error_code ec;
+  std::filesystem::create_directories(options.data_dir, ec);
+  if (ec) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "cannot create data dir ", options.data_dir.string(), ": ", ec.message()));
+  }
+  auto ds = store::OpenSqliteDatasetStore(options.data_dir / "datasets.sqlite3");
+  if (!ds.ok()) return ds.status();
+  core->datasets_ = std::move(*ds);
+  auto repo = store::ModelRepository::Open(options.data_dir / "models");
+  if (!repo.ok()) return repo.status();
+  core->repo_ = std::move(*repo);
+  int removed = 0;
+  if (absl::Status st = core->repo_->RemoveStaleTemp(&removed); !st.ok()) {
+    core->logger_->warn("event=stale_temp_cleanup_failed message=\"{}\"",
+                        std::string(st.message()));
+  } else if (removed > 0) {
+    core->logger_->info("event=stale_temp_removed count={}", removed);
+  }
+  ModelCore* raw = core.get();
+  core->jobs_ = std::make_unique<TrainingJobs>(
+      options.training_workers,
+      [raw](const JobSpec& spec, JobControl& control) { return raw->RunJob(spec, control); });
+  return core;
+}
+
+void ModelCore::Shutdown() { jobs_->Shutdown(); }
+
+absl::StatusOr<std::vector<int64_t>> ModelCore::AddSequences(
+    const std::string& dataset, const std::vector<SkeletonSequence>& seqs,
+    bool create_if_missing) {
+  if (seqs.empty()) return absl::InvalidArgumentError("sequences: none given");
+  for (size_t i = 0; i < seqs.size(); ++i) {
+    const SkeletonSequence& s = seqs[i];
+    auto where = [&] { return absl::StrCat("sequences[", i, "]"); };
+    if (s.character.empty() || s.motion_class.empty()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(where(), ": needs a character and a motion_class"));
+    }
+    if (absl::Status st = ValidateSequence(s); !st.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat(where(), ": ", st.message()));
+    }
+    if (absl::Status st = RequireComplete(s); !st.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          where(), ": ", st.message(), " (training data needs every key point)"));
+    }
+    if (s.space == CoordinateSpace::kTemplate) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          where(), ": in template space; add sequences in their own proportions"));
+    }
+    if (s.num_frames() < 1) {
+      return absl::InvalidArgumentError(absl::StrCat(where(), ": no frames"));
+    }
+  }
+  return datasets_->AddSequences(dataset, seqs, create_if_missing);
+}
+
+absl::StatusOr<JobSnapshot> ModelCore::StartTraining(const JobSpec& spec) {
+  std::string error;
+  if (!spec.options.IsValid(&error)) {
+    return absl::InvalidArgumentError(absl::StrCat("options: ", error));
+  }
+  if (spec.model.empty()) return absl::InvalidArgumentError("model: empty name");
+  // The repository validates names on write; check early for a clear error.
+  auto versions = repo_->ListVersions(spec.model);
+  if (!versions.ok() && versions.status().code() != absl::StatusCode::kNotFound) {
+    return versions.status();
+  }
+  auto info = datasets_->GetDataset(spec.dataset);
+  if (!info.ok()) return info.status();
+  if (info->num_sequences == 0) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("dataset '", spec.dataset, "' has no sequences"));
+  }
+  JobSnapshot snap = jobs_->Submit(spec);
+  logger_->info("event=job_queued job={} model={} dataset={} rank={}", snap.id,
+                spec.model, spec.dataset, spec.options.rank);
+  return snap;
+}
+
+absl::StatusOr<int64_t> ModelCore::RunJob(const JobSpec& spec, JobControl& control) {
+  logger_->info("event=job_started model={} dataset={}", spec.model, spec.dataset);
+  auto seqs = datasets_->LoadSequences(spec.dataset);
+  if (!seqs.ok()) return seqs.status();
+  nnsf::NnsfOptions options = spec.options;
+  options.num_threads = std::max(1, options_.training_threads);
+  auto progress = [&](std::string_view stage, const nnsf::IterationRecord& rec) {
+    const int max_iter = stage == "pooled" ? options.pooled_iter : options.max_iter;
+    control.Report(std::string(stage), max_iter, rec);
+    return !control.cancelled();
+  };
+  auto model = style::TrainStyleModel(*seqs, options, progress);
+  if (!model.ok()) {
+    logger_->error("event=job_failed model={} message=\"{}\"", spec.model,
+                   std::string(model.status().message()));
+    return model.status();
+  }
+  if (control.cancelled()) return absl::CancelledError("cancelled");
+  nlohmann::json meta = style::ModelMeta(*model);
+  meta["dataset"] = spec.dataset;
+  auto version = repo_->WriteVersion(spec.model, meta, style::ModelMatrices(*model));
+  if (!version.ok()) {
+    logger_->error("event=model_write_failed model={} message=\"{}\"", spec.model,
+                   std::string(version.status().message()));
+    return version.status();
+  }
+  logger_->info("event=job_succeeded model={} version={} objective={}", spec.model,
+                *version, model->training_summary.value("objective", 0.0));
+  return version;
+}
+
+absl::StatusOr<LoadedModel> ModelCore::GetModel(const std::string& name,
+                                                int64_t version) {
+  if (version < 0) {
+    return absl::InvalidArgumentError(absl::StrCat("version ", version, " is negative"));
+  }
+  LoadedModel out;
+  out.name = name;
+  int64_t wanted = version;
+  if (wanted == 0) {
+    auto versions = repo_->ListVersions(name);
+    if (!versions.ok()) return versions.status();
+    if (versions->empty()) {
+      return absl::NotFoundError(absl::StrCat("model '", name, "' has no versions"));
+    }
+    wanted = versions->back();
+  }
+  {
+    std::lock_guard<std::mutex> lock(cache_mu_);
+    auto it = cache_.find({name, wanted});
+    if (it != cache_.end()) {
+      out.version = wanted;
+      out.model = it->second;
+      return out;
+    }
+  }
+  auto loaded = repo_->Load(name, wanted);
+  if (!loaded.ok() && version == 0 &&
+      loaded.status().code() == absl::StatusCode::kDataLoss) {
+    // The newest version is corrupt: serve the newest good one, say so.
+    logger_->warn("event=model_version_refused model={} version={} message=\"{}\"",
+                  name, wanted, std::string(loaded.status().message()));
+    out.warnings.push_back(std::string(loaded.status().message()));
+    loaded = repo_->Load(name, 0, &out.warnings);
+  }
+  if (!loaded.ok()) return loaded.status();
+  auto model = style::ModelFromVersion(*loaded);
+  if (!model.ok()) return model.status();
+  auto shared = std::make_shared<const style::StyleModel>(std::move(*model));
+  out.version = loaded->version;
+  out.model = shared;
+  std::lock_guard<std::mutex> lock(cache_mu_);
+  if (cache_.emplace(std::make_pair(name, out.version), shared).second) {
+    cache_order_.emplace_back(name, out.version);
+    while (cache_order_.size() > std::max<size_t>(1, options_.model_cache_size)) {
+      cache_.erase(cache_order_.front());
+      cache_order_.erase(cache_order_.begin());
+    }
+  }
+  return out;
+}
+
+}  // namespace toonstyle::service

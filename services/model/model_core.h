@@ -1,0 +1,83 @@
+// The model service's one core object: datasets (SQLite), the model
+// repository, training jobs and a cache of loaded models. It holds no gRPC
+// types; model_service.cc adapts it to toonstyle.v1.ModelService.
+//
+// Layout under `data_dir`: datasets.sqlite3 and models/<model>/<version>/.
+// A model handle (shared_ptr<const StyleModel>) is held for one request only;
+// loading verifies every file's checksum, and a version that fails is refused
+// while the newest good version keeps serving.
+//
+// Thread-safety: every public method is safe to call from any thread.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/store/dataset_store.h"
+#include "core/store/model_repository.h"
+#include "core/style/style_model.h"
+#include "services/model/training_jobs.h"
+
+namespace spdlog {
+class logger;
+}
+
+namespace toonstyle::service {
+
+struct ModelCoreOptions {
+  std::filesystem::path data_dir = "toonstyle-data";  // datasets + models
+  int training_workers = 1;   // jobs trained at once
+  int training_threads = 2;   // threads per job (NnsfOptions::num_threads)
+  size_t model_cache_size = 8;  // loaded model versions kept in memory
+};
+
+struct LoadedModel {
+  std::string name;
+  int64_t version = 0;
+  std::shared_ptr<const style::StyleModel> model;
+  std::vector<std::string> warnings;  // e.g. a newer corrupt version skipped
+};
+
+class ModelCore {
+ public:
+  static absl::StatusOr<std::unique_ptr<ModelCore>> Create(
+      const ModelCoreOptions& options, std::shared_ptr<spdlog::logger> logger);
+
+  store::DatasetStore& datasets() { return *datasets_; }
+  const store::ModelRepository& repository() const { return *repo_; }
+  TrainingJobs& jobs() { return *jobs_; }
+
+  // Adds complete, labelled sequences (error names the index).
+  absl::StatusOr<std::vector<int64_t>> AddSequences(
+      const std::string& dataset, const std::vector<SkeletonSequence>& seqs,
+      bool create_if_missing);
+
+  // Validates and queues a training job.
+  absl::StatusOr<JobSnapshot> StartTraining(const JobSpec& spec);
+
+  // version 0 = newest good version.
+  absl::StatusOr<LoadedModel> GetModel(const std::string& name, int64_t version);
+
+  void Shutdown();
+
+ private:
+  ModelCore() = default;
+  absl::StatusOr<int64_t> RunJob(const JobSpec& spec, JobControl& control);
+
+  ModelCoreOptions options_;
+  std::shared_ptr<spdlog::logger> logger_;
+  std::unique_ptr<store::DatasetStore> datasets_;
+  std::unique_ptr<store::ModelRepository> repo_;
+  std::unique_ptr<TrainingJobs> jobs_;
+  std::mutex cache_mu_;
+  std::map<std::pair<std::string, int64_t>, std::shared_ptr<const style::StyleModel>> cache_;
+  std::vector<std::pair<std::string, int64_t>> cache_order_;
+};
+
+}  // namespace toonstyle::service
