@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <thread>
+#include <time.h>
 #include <vector>
 
 #include <Eigen/Core>
@@ -29,6 +30,14 @@ using toonstyle::nnsf::PackedMatrix;
 
 double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// CPU time of the whole process (all threads): less sensitive than wall
+// time to other jobs sharing the machine.
+double CpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
 double Median(std::vector<double> v) {
@@ -103,6 +112,7 @@ double NaiveMs(const PackedMatrix& xp, int k, int reps) {
 
 struct Timing {
   double ms_per_iter;
+  double cpu_ms_per_iter;  // summed over threads
   int iterations;
   double final_objective;
 };
@@ -116,9 +126,11 @@ Timing TimeAlgorithm1(const PackedMatrix& x, int k, int threads,
   o.tol = 0;  // time a fixed number of iterations
   o.max_iter = warmup + iters;
   std::vector<Clock::time_point> stamps;
+  std::vector<double> cpu;
   toonstyle::nnsf::Factors f;
   auto cb = [&](std::string_view, const toonstyle::nnsf::IterationRecord&) {
     stamps.push_back(Clock::now());
+    cpu.push_back(CpuMs());
     return true;
   };
   auto s = toonstyle::nnsf::SparseCode(x, o, &f, cb, "bench");
@@ -126,9 +138,12 @@ Timing TimeAlgorithm1(const PackedMatrix& x, int k, int threads,
     std::fprintf(stderr, "SparseCode failed: %s\n", s.status().ToString().c_str());
     std::exit(1);
   }
-  std::vector<double> per;
-  for (size_t i = warmup + 1; i < stamps.size(); ++i) per.push_back(Ms(stamps[i - 1], stamps[i]));
-  return {Median(per), s->iterations, s->final_objective};
+  std::vector<double> per, per_cpu;
+  for (size_t i = warmup + 1; i < stamps.size(); ++i) {
+    per.push_back(Ms(stamps[i - 1], stamps[i]));
+    per_cpu.push_back(cpu[i] - cpu[i - 1]);
+  }
+  return {Median(per), Median(per_cpu), s->iterations, s->final_objective};
 }
 
 }  // namespace
@@ -155,11 +170,11 @@ int main(int argc, char** argv) {
     for (auto rule : {toonstyle::nnsf::StepRule::kAdaptive, toonstyle::nnsf::StepRule::kLipschitz}) {
       const Timing tm = TimeAlgorithm1(*packed, k, t, rule, warmup, iters);
       std::printf(
-          "threads %d: Algorithm 1 (%s) %8.2f ms/iter, %.2fx floor, %.1fx faster than naive "
-          "(C = %.6g after %d iters)\n",
+          "threads %d: Algorithm 1 (%s) %8.2f ms/iter (cpu %.2f ms), %.2fx floor, %.1fx faster "
+          "than naive (C = %.6g after %d iters)\n",
           t, rule == toonstyle::nnsf::StepRule::kAdaptive ? "adaptive " : "lipschitz",
-          tm.ms_per_iter, tm.ms_per_iter / floor_ms, naive / tm.ms_per_iter, tm.final_objective,
-          tm.iterations);
+          tm.ms_per_iter, tm.cpu_ms_per_iter, tm.ms_per_iter / floor_ms, naive / tm.ms_per_iter,
+          tm.final_objective, tm.iterations);
     }
   }
   return 0;
