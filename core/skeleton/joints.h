@@ -31,7 +31,7 @@ inline constexpr std::array<std::string_view, kNumJoints> kJointNames = {
 
 // Parent of each joint; -1 for the root (pelvis). Parents precede children.
 inline constexpr std::array<int, kNumJoints> kJointParents = {
-    -1, 0, 1, 2, 0, 4, 5, 0, 7, 8, 8, 8, 11, 12, 8, 14, 15};
+    -1, 0, 1, 2, 0, 4, 5, 0, 7, 8, 9, 8, 11, 12, 8, 14, 15};
 
 constexpr int Index(Joint j) { return static_cast<int>(j); }
 

@@ -1,0 +1,102 @@
+// toonstyle-model: serves toonstyle.v1.ModelService (default port 50052).
+// main only turns flags into options and calls RunServer.
+#include <spdlog/spdlog.h>
+
+#include <cstdlib>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "services/common/server.h"
+#include "services/common/server_options.h"
+#include "services/model/model_core.h"
+#include "services/model/model_service.h"
+
+namespace {
+
+constexpr int kDefaultPort = 50052;
+
+std::string Usage() {
+  return toonstyle::service::ServerUsage("toonstyle-model", "model", kDefaultPort) +
+         "\nModel service flags:\n"
+         "  --data_dir=DIR         datasets.sqlite3 and models/ live here\n"
+         "                         (env TOONSTYLE_DATA_DIR; default ./toonstyle-data)\n"
+         "  --training_workers=N   training jobs run at once (default 1)\n"
+         "  --training_threads=N   threads per training job (default 2)\n";
+}
+
+// Takes the model service's own flags out of args; the rest are common.
+bool TakeFlag(std::vector<std::string>& args, const std::string& name, std::string* value) {
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a.rfind("--" + name + "=", 0) == 0) {
+      *value = a.substr(name.size() + 3);
+      args.erase(args.begin() + static_cast<long>(i));
+      return true;
+    }
+    if (a == "--" + name && i + 1 < args.size()) {
+      *value = args[i + 1];
+      args.erase(args.begin() + static_cast<long>(i), args.begin() + static_cast<long>(i) + 2);
+      return true;
+    }
+  }
+  return false;
+}
+
+bool ParsePositive(const std::string& s, int* out) {
+  char* end = nullptr;
+  const long v = std::strtol(s.c_str(), &end, 10);
+  if (end == s.c_str() || *end != '\0' || v < 1 || v > 256) return false;
+  *out = static_cast<int>(v);
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace toonstyle::service;
+  std::vector<std::string> args(argv + 1, argv + argc);
+  ModelCoreOptions core_options;
+  if (const char* env = std::getenv("TOONSTYLE_DATA_DIR"); env && *env) {
+    core_options.data_dir = env;
+  }
+  std::string value;
+  if (TakeFlag(args, "data_dir", &value)) core_options.data_dir = value;
+  if (TakeFlag(args, "training_workers", &value) &&
+      !ParsePositive(value, &core_options.training_workers)) {
+    std::cerr << "toonstyle-model: --training_workers: '" << value
+              << "' is not an integer in 1..256\n";
+    return 2;
+  }
+  if (TakeFlag(args, "training_threads", &value) &&
+      !ParsePositive(value, &core_options.training_threads)) {
+    std::cerr << "toonstyle-model: --training_threads: '" << value
+              << "' is not an integer in 1..256\n";
+    return 2;
+  }
+  auto parsed = ParseServerFlags("model", kDefaultPort, args);
+  if (!parsed.ok()) {
+    std::cerr << "toonstyle-model: " << parsed.status().message() << "\n\n" << Usage();
+    return 2;
+  }
+  if (parsed->show_help) {
+    std::cout << Usage();
+    return 0;
+  }
+  auto logger = MakeServiceLogger("model", parsed->options.log_level);
+  auto core = ModelCore::Create(core_options, logger);
+  if (!core.ok()) {
+    logger->error("event=failed message=\"{}\"", std::string(core.status().message()));
+    return 1;
+  }
+  logger->info("event=data_dir path={}", core_options.data_dir.string());
+  ModelServiceImpl service(core->get(), logger);
+  const auto status = RunServer(
+      parsed->options, {{&service, toonstyle::v1::ModelService::service_full_name()}},
+      logger, "model", [&] { (*core)->Shutdown(); });
+  if (!status.ok()) {
+    logger->error("event=failed message=\"{}\"", std::string(status.message()));
+    return 1;
+  }
+  return 0;
+}
