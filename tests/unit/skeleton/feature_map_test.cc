@@ -18,7 +18,8 @@ using ::testing::HasSubstr;
 SkeletonSequence TemplatePoses(int frames, unsigned seed) {
   std::mt19937 rng(seed);
   const BodyProportion body = testing::RandomProportion(&rng, 40);
-  SkeletonSequence s = testing::RandomPoses(&rng, body, frames, CoordinateSpace::kWorld);
+  SkeletonSequence s =
+      testing::RandomPoses(&rng, body, frames, CoordinateSpace::kWorld);
   auto u = Unifier::Create(body);
   auto t = u->ToTemplate(s);
   return t->templ;
@@ -50,7 +51,8 @@ TEST(FeatureMap, RejectsOutOfRangeAndMissingWithFrameAndJoint) {
   t.points(3, 2 * Index(Joint::kRWrist) + 1) = 2.0;  // beyond offset 1.5
   auto x = ToFeatures(FeatureMap{}, t);
   ASSERT_FALSE(x.ok());
-  EXPECT_THAT(std::string(x.status().message()), HasSubstr("frame 3, joint r_wrist, y = 2"));
+  EXPECT_THAT(std::string(x.status().message()),
+              HasSubstr("frame 3, joint r_wrist, y = 2"));
   t = TemplatePoses(5, 23);
   t.points(1, 2 * Index(Joint::kLKnee)) = -1.6;
   EXPECT_THAT(std::string(ToFeatures(FeatureMap{}, t).status().message()),
@@ -74,7 +76,8 @@ TEST(FeatureMap, JsonRoundTripAndValidation) {
   EXPECT_EQ(back->max_value, 4.5);
   nlohmann::json j = m.ToJson();
   j["scale"] = 0;
-  EXPECT_THAT(std::string(FeatureMap::FromJson(j).status().message()), HasSubstr("scale"));
+  EXPECT_THAT(std::string(FeatureMap::FromJson(j).status().message()),
+              HasSubstr("scale"));
   j.erase("scale");
   EXPECT_THAT(std::string(FeatureMap::FromJson(j).status().message()),
               HasSubstr("field \"scale\" missing"));

@@ -3,11 +3,11 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 #include <random>
-#include <unistd.h>
 #include <string>
 
 #include "tests/unit/skeleton/test_util.h"
@@ -20,9 +20,9 @@ using ::testing::HasSubstr;
 // Values that stress the text form: tiny, huge, negative, non-short decimals.
 SkeletonSequence Tricky() {
   std::mt19937 rng(7);
-  SkeletonSequence s = testing::RandomPoses(
-      &rng, testing::RandomProportion(&rng, 37.3), 12, CoordinateSpace::kImage,
-      0.15);
+  SkeletonSequence s =
+      testing::RandomPoses(&rng, testing::RandomProportion(&rng, 37.3), 12,
+                           CoordinateSpace::kImage, 0.15);
   s.character = "Nezha, \"the\" kid\nline2 \\ end";
   s.motion_class = "walk";
   s.fps = 29.97;
@@ -69,7 +69,8 @@ std::string CsvError(const std::string& text) {
 }
 
 // Replaces the first occurrence of `from` (which must exist) by `to`.
-std::string Replace(std::string s, const std::string& from, const std::string& to) {
+std::string Replace(std::string s, const std::string& from,
+                    const std::string& to) {
   const size_t pos = s.find(from);
   EXPECT_NE(pos, std::string::npos) << from;
   if (pos != std::string::npos) s.replace(pos, from.size(), to);
@@ -120,8 +121,9 @@ TEST(SequenceIo, FileDispatchByExtensionRoundTrips) {
   }
   EXPECT_THAT(std::string(ReadSequenceFile(dir / "c.txt").status().message()),
               HasSubstr("unknown extension"));
-  EXPECT_THAT(std::string(ReadSequenceFile(dir / "none.json").status().message()),
-              HasSubstr("none.json"));
+  EXPECT_THAT(
+      std::string(ReadSequenceFile(dir / "none.json").status().message()),
+      HasSubstr("none.json"));
   SkeletonSequence bad = s;
   bad.fps = -1;
   EXPECT_FALSE(WriteSequenceFile(dir / "bad.json", bad).ok());
@@ -141,8 +143,9 @@ TEST(SequenceIo, JsonRejectsEachMalformedInputWithItsLocation) {
               HasSubstr("field \"format\""));
   EXPECT_THAT(JsonError(Replace(good, "\"version\":1", "\"version\":2")),
               HasSubstr("unsupported version 2"));
-  EXPECT_THAT(JsonError(Replace(good, "\"space\":\"image\"", "\"space\":\"screen\"")),
-              HasSubstr("field \"space\""));
+  EXPECT_THAT(
+      JsonError(Replace(good, "\"space\":\"image\"", "\"space\":\"screen\"")),
+      HasSubstr("field \"space\""));
   EXPECT_THAT(JsonError(Replace(good, "\"fps\":29.97", "\"fps\":\"fast\"")),
               HasSubstr("field \"fps\": must be a number"));
   EXPECT_THAT(JsonError(Replace(good, "\"fps\":29.97", "\"fps\":1e400")),
@@ -161,8 +164,9 @@ TEST(SequenceIo, JsonRejectsEachMalformedInputWithItsLocation) {
               HasSubstr("frame 2, joint r_hip: confidence 1.5"));
   EXPECT_THAT(JsonError(Replace(good, "[5.0,6.0,0.5],", "")),
               HasSubstr("frame 2: must be an array of 17 points"));
-  EXPECT_THAT(JsonError(Replace(good, "\"image_width\":640", "\"image_width\":-3")),
-              HasSubstr("field \"image_width\": -3 outside"));
+  EXPECT_THAT(
+      JsonError(Replace(good, "\"image_width\":640", "\"image_width\":-3")),
+      HasSubstr("field \"image_width\": -3 outside"));
   EXPECT_THAT(JsonError(Replace(good, "\"frames\":", "\"frames_\":")),
               HasSubstr("field \"frames\": missing"));
 }
@@ -189,8 +193,10 @@ TEST(SequenceIo, CsvRejectsEachMalformedInputWithItsLine) {
               HasSubstr("line 10: header row"));
   EXPECT_THAT(CsvError(Replace(good, "\n2,", "\n7,")),
               HasSubstr("line 13: field frame: \"7\", expected 2"));
-  EXPECT_THAT(CsvError(Replace(good, ",5,6,0.5,", ",5,abc,0.5,")),
-              HasSubstr("line 13: frame 2, joint r_hip, field r_hip_y: \"abc\" is not"));
+  EXPECT_THAT(
+      CsvError(Replace(good, ",5,6,0.5,", ",5,abc,0.5,")),
+      HasSubstr(
+          "line 13: frame 2, joint r_hip, field r_hip_y: \"abc\" is not"));
   EXPECT_THAT(CsvError(Replace(good, ",5,6,0.5,", ",5,inf,0.5,")),
               HasSubstr("field r_hip_y: \"inf\" is not a finite number"));
   EXPECT_THAT(CsvError(Replace(good, ",5,6,0.5,", ",5,1e999,0.5,")),
@@ -201,10 +207,10 @@ TEST(SequenceIo, CsvRejectsEachMalformedInputWithItsLine) {
               HasSubstr("frame 2, joint r_hip: confidence 2"));
   // Truncated: the last row loses its tail.
   const std::string truncated = good.substr(0, good.size() - 40);
-  EXPECT_THAT(CsvError(truncated),
-              HasSubstr("frame 11: expected 52 cells"));
-  EXPECT_THAT(CsvError(Replace(good, "# image_width: 640", "# image_width: 99999999")),
-              HasSubstr("line 8: image_width"));
+  EXPECT_THAT(CsvError(truncated), HasSubstr("frame 11: expected 52 cells"));
+  EXPECT_THAT(
+      CsvError(Replace(good, "# image_width: 640", "# image_width: 99999999")),
+      HasSubstr("line 8: image_width"));
 }
 
 TEST(SequenceIo, CsvAcceptsCrlfLineEndings) {

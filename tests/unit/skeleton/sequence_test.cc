@@ -69,8 +69,10 @@ TEST(SkeletonSequence, ValidateAcceptsValidAndRejectsEachViolation) {
   EXPECT_THAT(Message(s), HasSubstr("frame 2, joint r_knee"));
 
   s = Valid();
-  s.points(3, 2 * Index(Joint::kHead) + 1) = std::numeric_limits<double>::infinity();
-  EXPECT_THAT(Message(s), HasSubstr("frame 3, joint head: coordinate is infinite"));
+  s.points(3, 2 * Index(Joint::kHead) + 1) =
+      std::numeric_limits<double>::infinity();
+  EXPECT_THAT(Message(s),
+              HasSubstr("frame 3, joint head: coordinate is infinite"));
 
   s = Valid();
   s.confidence(1, Index(Joint::kNeck)) = 1.5;

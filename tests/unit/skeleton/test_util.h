@@ -24,11 +24,12 @@ inline BodyProportion RandomProportion(std::mt19937* rng, double unit) {
 // Frames posed along the tree: bone j has a random direction and a length of
 // body.bone_length[j] times a foreshortening factor in [0.3, 1]. Each point is
 // missing with probability `missing` (its subtree stays present in the input).
-inline SkeletonSequence RandomPoses(std::mt19937* rng, const BodyProportion& body,
-                                    int frames, CoordinateSpace space,
+inline SkeletonSequence RandomPoses(std::mt19937* rng,
+                                    const BodyProportion& body, int frames,
+                                    CoordinateSpace space,
                                     double missing = 0.0) {
-  std::uniform_real_distribution<double> angle(0, 2 * std::numbers::pi), shrink(0.3, 1.0),
-      root(-500, 500), conf(0.05, 1.0), u01(0, 1);
+  std::uniform_real_distribution<double> angle(0, 2 * std::numbers::pi),
+      shrink(0.3, 1.0), root(-500, 500), conf(0.05, 1.0), u01(0, 1);
   SkeletonSequence seq;
   seq.space = space;
   seq.unit = space == CoordinateSpace::kImage ? "px" : "cm";
@@ -40,7 +41,8 @@ inline SkeletonSequence RandomPoses(std::mt19937* rng, const BodyProportion& bod
     for (int j = 1; j < kNumJoints; ++j) {
       const double a = angle(*rng), l = body.bone_length[j] * shrink(*rng);
       seq.set(f, j,
-              seq.at(f, kJointParents[j]) + l * Eigen::Vector2d(std::cos(a), std::sin(a)));
+              seq.at(f, kJointParents[j]) +
+                  l * Eigen::Vector2d(std::cos(a), std::sin(a)));
     }
     for (int j = 0; j < kNumJoints; ++j) seq.confidence(f, j) = conf(*rng);
   }

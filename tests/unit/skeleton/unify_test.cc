@@ -36,7 +36,8 @@ TEST(Unify, TemplateHasStandingHeightOneAndHumanRatios) {
   }
   EXPECT_NEAR(height, 1.0, 1e-12);
   EXPECT_EQ(l(Joint::kLKnee), l(Joint::kRKnee));  // symmetric
-  EXPECT_GT(l(Joint::kRKnee), l(Joint::kLElbow));  // thigh longer than upper arm
+  EXPECT_GT(l(Joint::kRKnee),
+            l(Joint::kLElbow));  // thigh longer than upper arm
 }
 
 TEST(Unify, MatrixTimesInverseIsIdentity) {
@@ -44,9 +45,12 @@ TEST(Unify, MatrixTimesInverseIsIdentity) {
   for (int trial = 0; trial < 50; ++trial) {
     auto u = Unifier::Create(testing::RandomProportion(&rng, 100));
     ASSERT_TRUE(u.ok());
-    const Eigen::MatrixXd i = Eigen::MatrixXd::Identity(kFeatureDim, kFeatureDim);
-    EXPECT_LT((u->Matrix() * u->InverseMatrix() - i).cwiseAbs().maxCoeff(), kMatrixTol);
-    EXPECT_LT((u->InverseMatrix() * u->Matrix() - i).cwiseAbs().maxCoeff(), kMatrixTol);
+    const Eigen::MatrixXd i =
+        Eigen::MatrixXd::Identity(kFeatureDim, kFeatureDim);
+    EXPECT_LT((u->Matrix() * u->InverseMatrix() - i).cwiseAbs().maxCoeff(),
+              kMatrixTol);
+    EXPECT_LT((u->InverseMatrix() * u->Matrix() - i).cwiseAbs().maxCoeff(),
+              kMatrixTol);
   }
 }
 
@@ -55,17 +59,21 @@ TEST(Unify, TreeWalkEqualsMatrixOnCompletePostures) {
   const BodyProportion body = testing::RandomProportion(&rng, 50);
   auto u = Unifier::Create(body);
   ASSERT_TRUE(u.ok());
-  const SkeletonSequence s = testing::RandomPoses(&rng, body, 40, CoordinateSpace::kWorld);
-  const Eigen::MatrixXd dense = (u->Matrix() * s.points.transpose()).transpose();
+  const SkeletonSequence s =
+      testing::RandomPoses(&rng, body, 40, CoordinateSpace::kWorld);
+  const Eigen::MatrixXd dense =
+      (u->Matrix() * s.points.transpose()).transpose();
   EXPECT_LT((u->Apply(s.points) - dense).cwiseAbs().maxCoeff(), 1e-9);
-  const Eigen::MatrixXd back = (u->InverseMatrix() * dense.transpose()).transpose();
+  const Eigen::MatrixXd back =
+      (u->InverseMatrix() * dense.transpose()).transpose();
   EXPECT_LT((u->ApplyInverse(dense) - back).cwiseAbs().maxCoeff(), 1e-9);
 }
 
 TEST(Unify, InverseRestoresInputOverRandomTrials) {
   std::mt19937 rng(13);
   for (int trial = 0; trial < kTrials; ++trial) {
-    const auto space = trial % 2 ? CoordinateSpace::kImage : CoordinateSpace::kWorld;
+    const auto space =
+        trial % 2 ? CoordinateSpace::kImage : CoordinateSpace::kWorld;
     const BodyProportion body = testing::RandomProportion(&rng, 1 + trial);
     auto u = Unifier::Create(body);
     ASSERT_TRUE(u.ok());
@@ -82,7 +90,8 @@ TEST(Unify, InverseRestoresInputOverRandomTrials) {
     EXPECT_EQ(back->unit, s.unit);
     EXPECT_EQ(back->image_width, 640);
     const double scale = 1.0 + s.points.cwiseAbs().maxCoeff();
-    EXPECT_LT((back->points - s.points).cwiseAbs().maxCoeff(), kRoundTripTol * scale)
+    EXPECT_LT((back->points - s.points).cwiseAbs().maxCoeff(),
+              kRoundTripTol * scale)
         << "trial " << trial;
     EXPECT_EQ(back->confidence, s.confidence);
   }
@@ -94,16 +103,19 @@ TEST(Unify, BoneLengthsAtReferenceBecomeTemplateLengths) {
   auto u = Unifier::Create(body);
   ASSERT_TRUE(u.ok());
   // A frame whose bones all have the character's reference length.
-  SkeletonSequence s = testing::RandomPoses(&rng, body, 1, CoordinateSpace::kImage);
+  SkeletonSequence s =
+      testing::RandomPoses(&rng, body, 1, CoordinateSpace::kImage);
   for (int j = 1; j < kNumJoints; ++j) {
-    const Eigen::Vector2d dir = (s.at(0, j) - s.at(0, kJointParents[j])).normalized();
+    const Eigen::Vector2d dir =
+        (s.at(0, j) - s.at(0, kJointParents[j])).normalized();
     s.set(0, j, s.at(0, kJointParents[j]) + body.bone_length[j] * dir);
   }
   auto t = u->ToTemplate(s);
   ASSERT_TRUE(t.ok());
   const BodyProportion templ = TemplateProportion();
   for (int j = 1; j < kNumJoints; ++j) {
-    EXPECT_NEAR(BoneLength(t->templ, 0, j), templ.bone_length[j], 1e-12) << kJointNames[j];
+    EXPECT_NEAR(BoneLength(t->templ, 0, j), templ.bone_length[j], 1e-12)
+        << kJointNames[j];
   }
   // Foreshortening survives: a half-length bone stays half the template one.
   s = testing::RandomPoses(&rng, body, 1, CoordinateSpace::kWorld);
@@ -125,7 +137,8 @@ TEST(Unify, ImageSpaceIsFlippedToYUp) {
   s.confidence.setOnes();
   s.set(0, 0, {100, 200});
   for (int j = 1; j < kNumJoints; ++j) {  // every bone points up on screen
-    s.set(0, j, s.at(0, kJointParents[j]) + Eigen::Vector2d(0, -body.bone_length[j]));
+    s.set(0, j,
+          s.at(0, kJointParents[j]) + Eigen::Vector2d(0, -body.bone_length[j]));
   }
   auto t = u->ToTemplate(s);
   ASSERT_TRUE(t.ok());
@@ -139,7 +152,8 @@ TEST(Unify, MissingPointMakesItsSubtreeMissing) {
   const BodyProportion body = testing::RandomProportion(&rng, 10);
   auto u = Unifier::Create(body);
   ASSERT_TRUE(u.ok());
-  SkeletonSequence s = testing::RandomPoses(&rng, body, 3, CoordinateSpace::kWorld);
+  SkeletonSequence s =
+      testing::RandomPoses(&rng, body, 3, CoordinateSpace::kWorld);
   const double nan = std::nan("");
   s.set(0, Index(Joint::kLShoulder), {nan, nan});
   s.confidence(0, Index(Joint::kLShoulder)) = 0;
@@ -168,23 +182,27 @@ TEST(Unify, FromTemplatePointsUsesGivenRootAndTargetProportions) {
   auto us = Unifier::Create(src);
   auto ut = Unifier::Create(tgt);
   ASSERT_TRUE(us.ok() && ut.ok());
-  SkeletonSequence s = testing::RandomPoses(&rng, src, 5, CoordinateSpace::kImage);
+  SkeletonSequence s =
+      testing::RandomPoses(&rng, src, 5, CoordinateSpace::kImage);
   auto t = us->ToTemplate(s);
   ASSERT_TRUE(t.ok());
-  auto out = ut->FromTemplatePoints(t->templ.points, t->root, CoordinateSpace::kImage);
+  auto out =
+      ut->FromTemplatePoints(t->templ.points, t->root, CoordinateSpace::kImage);
   ASSERT_TRUE(out.ok()) << out.status();
   for (int f = 0; f < 5; ++f) {
     EXPECT_NEAR((out->at(f, 0) - s.at(f, 0)).norm(), 0, 1e-9);  // source root
-    for (int j = 1; j < kNumJoints; ++j) {  // same foreshortening, target length
+    for (int j = 1; j < kNumJoints;
+         ++j) {  // same foreshortening, target length
       EXPECT_NEAR(BoneLength(*out, f, j) / tgt.bone_length[j],
                   BoneLength(s, f, j) / src.bone_length[j], 1e-9);
     }
   }
-  EXPECT_THAT(std::string(ut->FromTemplatePoints(t->templ.points, t->root.topRows(2),
-                                                 CoordinateSpace::kImage)
-                              .status()
-                              .message()),
-              HasSubstr("root must be 5 by 2"));
+  EXPECT_THAT(
+      std::string(ut->FromTemplatePoints(t->templ.points, t->root.topRows(2),
+                                         CoordinateSpace::kImage)
+                      .status()
+                      .message()),
+      HasSubstr("root must be 5 by 2"));
 }
 
 TEST(Unify, CreateRejectsInvalidProportion) {
@@ -192,7 +210,8 @@ TEST(Unify, CreateRejectsInvalidProportion) {
   p.bone_length[Index(Joint::kRElbow)] = 0;
   auto u = Unifier::Create(p);
   ASSERT_FALSE(u.ok());
-  EXPECT_THAT(std::string(u.status().message()), HasSubstr("bone r_elbow -> r_shoulder"));
+  EXPECT_THAT(std::string(u.status().message()),
+              HasSubstr("bone r_elbow -> r_shoulder"));
 }
 
 TEST(Unify, ToTemplateRejectsTemplateInput) {
@@ -206,7 +225,8 @@ TEST(Unify, ToTemplateRejectsTemplateInput) {
 TEST(Proportion, EstimateTakesNearestRankPercentileOfObservedLengths) {
   std::mt19937 rng(17);
   const BodyProportion body = testing::RandomProportion(&rng, 20);
-  SkeletonSequence s = testing::RandomPoses(&rng, body, 200, CoordinateSpace::kWorld, 0.1);
+  SkeletonSequence s =
+      testing::RandomPoses(&rng, body, 200, CoordinateSpace::kWorld, 0.1);
   auto est = EstimateProportion(s);
   ASSERT_TRUE(est.ok()) << est.status();
   for (int j = 1; j < kNumJoints; ++j) {
@@ -221,22 +241,25 @@ TEST(Proportion, EstimateTakesNearestRankPercentileOfObservedLengths) {
     EXPECT_GE(equal, 1) << kJointNames[j];  // a real frame's length
     EXPECT_GE(below, std::ceil(0.9 * observed));
     EXPECT_LT(below - equal, std::ceil(0.9 * observed));
-    EXPECT_LE(est->bone_length[j], body.bone_length[j]);  // never above the true one
+    EXPECT_LE(est->bone_length[j],
+              body.bone_length[j]);  // never above the true one
   }
 }
 
 TEST(Proportion, EstimateRejectsUnobservedAndZeroBones) {
   std::mt19937 rng(18);
   const BodyProportion body = testing::RandomProportion(&rng, 20);
-  SkeletonSequence s = testing::RandomPoses(&rng, body, 10, CoordinateSpace::kWorld);
+  SkeletonSequence s =
+      testing::RandomPoses(&rng, body, 10, CoordinateSpace::kWorld);
   SkeletonSequence unseen = s;
   unseen.points.col(2 * Index(Joint::kHead)).setConstant(std::nan(""));
   unseen.points.col(2 * Index(Joint::kHead) + 1).setConstant(std::nan(""));
   unseen.confidence.col(Index(Joint::kHead)).setZero();
-  EXPECT_THAT(std::string(EstimateProportion(unseen).status().message()),
-              HasSubstr(std::string("bone head -> ") +
-                        std::string(kJointNames[kJointParents[Index(Joint::kHead)]]) +
-                        " is never observed"));
+  EXPECT_THAT(
+      std::string(EstimateProportion(unseen).status().message()),
+      HasSubstr(std::string("bone head -> ") +
+                std::string(kJointNames[kJointParents[Index(Joint::kHead)]]) +
+                " is never observed"));
   SkeletonSequence zero = s;
   for (int f = 0; f < zero.num_frames(); ++f) {
     zero.set(f, Index(Joint::kRKnee), zero.at(f, Index(Joint::kRHip)));
@@ -248,12 +271,15 @@ TEST(Proportion, EstimateRejectsUnobservedAndZeroBones) {
 TEST(Proportion, FromPoseAndJsonRoundTrip) {
   std::mt19937 rng(19);
   const BodyProportion body = testing::RandomProportion(&rng, 20);
-  SkeletonSequence s = testing::RandomPoses(&rng, body, 3, CoordinateSpace::kWorld);
+  SkeletonSequence s =
+      testing::RandomPoses(&rng, body, 3, CoordinateSpace::kWorld);
   auto p = ProportionFromPose(s, 1);
   ASSERT_TRUE(p.ok());
-  for (int j = 1; j < kNumJoints; ++j) EXPECT_EQ(p->bone_length[j], BoneLength(s, 1, j));
+  for (int j = 1; j < kNumJoints; ++j)
+    EXPECT_EQ(p->bone_length[j], BoneLength(s, 1, j));
   EXPECT_FALSE(ProportionFromPose(s, 3).ok());
-  auto back = BodyProportionFromJson(nlohmann::json::parse(BodyProportionToJson(*p).dump()));
+  auto back = BodyProportionFromJson(
+      nlohmann::json::parse(BodyProportionToJson(*p).dump()));
   ASSERT_TRUE(back.ok());
   EXPECT_EQ(back->bone_length, p->bone_length);
   nlohmann::json j = BodyProportionToJson(*p);
