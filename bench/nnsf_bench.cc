@@ -112,6 +112,7 @@ double NaiveMs(const PackedMatrix& xp, int k, int reps) {
 
 struct Timing {
   double ms_per_iter;
+  double mean_ms_per_iter;  // includes the passes of rejected (halved) steps
   double cpu_ms_per_iter;  // summed over threads
   int iterations;
   double final_objective;
@@ -143,7 +144,9 @@ Timing TimeAlgorithm1(const PackedMatrix& x, int k, int threads,
     per.push_back(Ms(stamps[i - 1], stamps[i]));
     per_cpu.push_back(cpu[i] - cpu[i - 1]);
   }
-  return {Median(per), Median(per_cpu), s->iterations, s->final_objective};
+  double mean = 0;
+  for (double p : per) mean += p / per.size();
+  return {Median(per), mean, Median(per_cpu), s->iterations, s->final_objective};
 }
 
 }  // namespace
@@ -170,10 +173,10 @@ int main(int argc, char** argv) {
     for (auto rule : {toonstyle::nnsf::StepRule::kAdaptive, toonstyle::nnsf::StepRule::kLipschitz}) {
       const Timing tm = TimeAlgorithm1(*packed, k, t, rule, warmup, iters);
       std::printf(
-          "threads %d: Algorithm 1 (%s) %8.2f ms/iter (cpu %.2f ms), %.2fx floor, %.1fx faster "
+          "threads %d: Algorithm 1 (%s) %8.2f ms/iter (mean %.2f, cpu %.2f ms), %.2fx floor, %.1fx faster "
           "than naive (C = %.6g after %d iters)\n",
           t, rule == toonstyle::nnsf::StepRule::kAdaptive ? "adaptive " : "lipschitz",
-          tm.ms_per_iter, tm.cpu_ms_per_iter, tm.ms_per_iter / floor_ms, naive / tm.ms_per_iter,
+          tm.ms_per_iter, tm.mean_ms_per_iter, tm.cpu_ms_per_iter, tm.ms_per_iter / floor_ms, naive / tm.ms_per_iter,
           tm.final_objective, tm.iterations);
     }
   }

@@ -35,16 +35,20 @@ const Kernel& TheKernel() {
   return kernel;
 }
 
+bool force_generic = false;
+
 }  // namespace
 
-const char* RowPassKernelName() { return TheKernel().name; }
+const char* RowPassKernelName() { return force_generic ? "generic" : TheKernel().name; }
+
+void ForceGenericKernelForTesting(bool force) { force_generic = force; }
 
 void RunRowPass(const RowPassArgs& args, int num_threads, RowPassResult* out) {
   const int k = args.k, d = args.d;
   const int64_t chunks = std::max<int64_t>(1, (args.n + kChunkRows - 1) / kChunkRows);
   const int64_t per_chunk = static_cast<int64_t>(d) * k + static_cast<int64_t>(k) * k;
   std::vector<double> partial(static_cast<size_t>(chunks * per_chunk));
-  const ChunkKernelFn fn = TheKernel().fn;
+  const ChunkKernelFn fn = force_generic ? generic_kernel::Get() : TheKernel().fn;
   auto work = [&](int64_t c0, int64_t c1) {
     for (int64_t c = c0; c < c1; ++c) {
       double* at = partial.data() + c * per_chunk;
@@ -73,6 +77,8 @@ void RunRowPass(const RowPassArgs& args, int num_threads, RowPassResult* out) {
       for (int l = 0; l < k; ++l) out->a[l * d + j] += at[j * k + l];
     for (int i = 0; i < k * k; ++i) out->b[i] += b[i];
   }
+  for (int j = 0; j < k; ++j)  // B is symmetric; the kernels fill the upper part
+    for (int l = 0; l < j; ++l) out->b[j * k + l] = out->b[l * k + j];
 }
 
 }  // namespace toonstyle::nnsf::internal

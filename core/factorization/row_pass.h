@@ -41,7 +41,8 @@ struct RowPassResult {
 };
 
 // Processes rows [begin, end) of one chunk; at[d*k] receives (U'^T X)^T,
-// b[k*k] receives U'^T U'; both are overwritten. One instance per
+// b[k*k] receives U'^T U' (at least its upper triangle; RunRowPass
+// mirrors it); both are overwritten. One instance per
 // instruction set (row_pass_generic.cc, row_pass_avx2.cc).
 using ChunkKernelFn = void (*)(const RowPassArgs&, int64_t begin, int64_t end, double* at,
                                double* b);
@@ -51,5 +52,9 @@ void RunRowPass(const RowPassArgs& args, int num_threads, RowPassResult* out);
 
 // "avx2+fma" or "generic": which kernel RunRowPass uses on this CPU.
 const char* RowPassKernelName();
+
+// Tests only: makes RunRowPass use the generic kernel (true) or the one
+// selected for this CPU (false). Not synchronized with running passes.
+void ForceGenericKernelForTesting(bool force);
 
 }  // namespace toonstyle::nnsf::internal

@@ -162,10 +162,11 @@ static void VectorKernel(const RowPassArgs& a, int64_t begin, int64_t end, doubl
       const V4 c0 = Splat(x0[j]), c1 = Splat(x1[j]);
       for (int v = 0; v < NV; ++v) Store(aj + 4 * v, Load(aj + 4 * v) + c0 * n0[v] + c1 * n1[v]);
     }
-    for (int j = 0; j < k; ++j) {  // B += u'^T u'
+    for (int j = 0; j < k; ++j) {  // B += u'^T u', upper block triangle (RunRowPass mirrors it)
       double* bj = b + j * k;
       const V4 c0 = Splat(n0[j / 4][j % 4]), c1 = Splat(n1[j / 4][j % 4]);
-      for (int v = 0; v < NV; ++v) Store(bj + 4 * v, Load(bj + 4 * v) + c0 * n0[v] + c1 * n1[v]);
+      for (int v = j / 4; v < NV; ++v)
+        Store(bj + 4 * v, Load(bj + 4 * v) + c0 * n0[v] + c1 * n1[v]);
     }
   }
 }

@@ -9,6 +9,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "core/factorization/row_pass.h"
 #include "tests/unit/factorization/test_problems.h"
 
 namespace toonstyle::nnsf {
@@ -99,6 +100,25 @@ TEST(SparseCode, TwoThreadsAgreeWithOneThread) {
   EXPECT_LE((one.U - two.U).cwiseAbs().maxCoeff(), 1e-10);
   EXPECT_LE((one.V - two.V).cwiseAbs().maxCoeff(), 1e-10);
   ExpectValidFactors(two);
+}
+
+TEST(SparseCode, GenericKernelAgreesWithSelectedKernel) {
+  std::mt19937_64 rng(6);
+  const Eigen::MatrixXd x = Uniform(3000, 34, &rng, 0, 3);
+  for (int k : {7, 8, 16, 32}) {
+    NnsfOptions o;
+    o.rank = k;
+    o.max_iter = 10;
+    o.step_rule = StepRule::kLipschitz;  // no accept/reject branching on rounding
+    Factors selected, generic;
+    ASSERT_TRUE(SparseCode(x, o, &selected).ok());
+    internal::ForceGenericKernelForTesting(true);
+    const bool ok = SparseCode(x, o, &generic).ok();
+    internal::ForceGenericKernelForTesting(false);
+    ASSERT_TRUE(ok);
+    EXPECT_LE((selected.U - generic.U).cwiseAbs().maxCoeff(), 1e-8) << "k = " << k;
+    EXPECT_LE((selected.V - generic.V).cwiseAbs().maxCoeff(), 1e-8) << "k = " << k;
+  }
 }
 
 TEST(SparseCode, RecoversPlantedLowRankMatrix) {
