@@ -1,0 +1,27 @@
+// Writing a Render stream to disk, shared by `render` and `demo`: MP4
+// chunks appended into one file (written atomically at the end), or PNG
+// frames into <dir>/frame_00000.png...; progress on stderr.
+//
+// Thread-safety: call from one thread.
+#pragma once
+
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "client/clients.h"
+
+namespace toonstyle::cli {
+
+struct RenderSummary {
+  int frames = 0;
+  long long bytes = 0;  // MP4 size, or the sum of the PNGs
+  int files = 0;        // 1 for MP4, one per frame for PNG
+};
+
+// Runs `request` and writes to `out` (a file for MP4, a directory for PNG).
+absl::StatusOr<RenderSummary> RenderToPath(RendererClient& renderer,
+                                           const v1::RenderRequest& request,
+                                           const std::string& out,
+                                           bool quiet = false);
+
+}  // namespace toonstyle::cli
