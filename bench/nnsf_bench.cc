@@ -86,8 +86,8 @@ double StreamOnceMs(const PackedMatrix& x, int threads, int reps) {
   return Median(times);
 }
 
-// Straightforward Eigen: one allocation-heavy expression per line of
-// Algorithm 1, plus the objective computed directly.
+// Straightforward Eigen: one GEMM-backed expression per line of Algorithm 1
+// (column-major X, as callers hold it), plus the objective computed directly.
 double NaiveMs(const PackedMatrix& xp, int k, int reps) {
   const Eigen::MatrixXd x = xp.data();
   Eigen::MatrixXd u = Eigen::MatrixXd::Random(x.rows(), k).cwiseAbs();
@@ -95,15 +95,22 @@ double NaiveMs(const PackedMatrix& xp, int k, int reps) {
   Eigen::MatrixXd v = Eigen::MatrixXd::Random(k, x.cols()).cwiseAbs();
   const double alpha = 0.01;
   double xi = 1e-3, objective = 0;
+  Eigen::MatrixXd r(x.rows(), x.cols()), g(x.rows(), k), utx(k, x.cols()), utu(k, k);
   std::vector<double> times;
-  for (int r = 0; r < reps; ++r) {
+  for (int rep = 0; rep < reps; ++rep) {
     const auto t0 = Clock::now();
-    u = u - xi * (u * v - x) * v.transpose();
-    u = u.cwiseMax(0.0);
+    // noalias() products: a plain `u * v - x` makes Eigen pick its
+    // coefficient-wise lazy product (inner size 16), ~20x slower still.
+    r.noalias() = u * v;
+    r -= x;
+    g.noalias() = r * v.transpose();
+    u = (u - xi * g).cwiseMax(0.0);
     u = u.array().colwise() / u.rowwise().norm().cwiseMax(1e-300).array();
-    v = v.array() * (u.transpose() * x).array() /
-        ((u.transpose() * u * v).array() + alpha);
-    objective = 0.5 * (x - u * v).squaredNorm() + alpha * v.sum();
+    utx.noalias() = u.transpose() * x;
+    utu.noalias() = u.transpose() * u;
+    v = v.array() * utx.array() / ((utu * v).array() + alpha);
+    r.noalias() = u * v;
+    objective = 0.5 * (x - r).squaredNorm() + alpha * v.sum();
     times.push_back(Ms(t0, Clock::now()));
   }
   std::printf("  (naive objective %.6g)\n", objective);
