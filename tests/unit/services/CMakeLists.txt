@@ -1,0 +1,12 @@
+toonstyle_add_test(toonstyle_services_test
+  SOURCES
+    common_test.cc
+    server_test.cc
+    extractor_test.cc
+    renderer_test.cc
+    client_args_test.cc
+  DEPS
+    toonstyle::service_common
+    toonstyle_extractor_lib
+    toonstyle_renderer_lib
+    toonstyle_client_args)

@@ -1,0 +1,230 @@
+// services/extractor: interpolate tracker, clip protocol, format inference.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "services/extractor/clip_extraction.h"
+#include "services/extractor/interpolate_tracker.h"
+#include "services/extractor/motion_import.h"
+#include "tests/support/shared_data.h"
+
+namespace toonstyle::service {
+namespace {
+
+using ::testing::HasSubstr;
+
+Eigen::RowVectorXd Row(double v) {
+  return Eigen::RowVectorXd::Constant(kFeatureDim, v);
+}
+
+TEST(InterpolateTracker, LinearBetweenKeyframesAndHeldOutside) {
+  KeyframeMap keys;
+  keys[2] = Row(10.0);
+  keys[6] = Row(30.0);
+  auto seq = InterpolateKeyframes(keys, 9);
+  ASSERT_TRUE(seq.ok()) << seq.status();
+  ASSERT_EQ(seq->num_frames(), 9);
+  EXPECT_DOUBLE_EQ(seq->points(0, 0), 10.0);  // held before the first
+  EXPECT_DOUBLE_EQ(seq->points(2, 5), 10.0);
+  EXPECT_DOUBLE_EQ(seq->points(4, 7), 20.0);  // halfway
+  EXPECT_DOUBLE_EQ(seq->points(5, 33), 25.0);
+  EXPECT_DOUBLE_EQ(seq->points(8, 0), 30.0);  // held after the last
+  EXPECT_EQ(seq->confidence(4, 3), 1.0);
+  EXPECT_EQ(seq->space, CoordinateSpace::kImage);
+}
+
+TEST(InterpolateTracker, JointMissingInAKeyframeSkipsThatKeyframe) {
+  const double nan = std::nan("");
+  KeyframeMap keys;
+  keys[0] = Row(0.0);
+  keys[5] = Row(50.0);
+  keys[5](2 * 13) = nan;  // l_wrist unknown at frame 5
+  keys[5](2 * 13 + 1) = nan;
+  keys[10] = Row(100.0);
+  keys[12] = Row(nan);
+  auto seq = InterpolateKeyframes(keys, 13);
+  ASSERT_TRUE(seq.ok()) << seq.status();
+  EXPECT_DOUBLE_EQ(seq->points(5, 2 * 13), 50.0);  // 0 -> 100 over 0..10
+  EXPECT_DOUBLE_EQ(seq->points(5, 0), 50.0);
+  EXPECT_DOUBLE_EQ(seq->points(12, 0), 100.0);     // key 12 is all NaN: held
+}
+
+TEST(InterpolateTracker, JointNeverAnnotatedStaysMissing) {
+  KeyframeMap keys;
+  keys[1] = Row(3.0);
+  keys[1](2 * 16) = std::nan("");
+  keys[1](2 * 16 + 1) = std::nan("");
+  auto seq = InterpolateKeyframes(keys, 4);
+  ASSERT_TRUE(seq.ok());
+  EXPECT_TRUE(std::isnan(seq->points(2, 2 * 16)));
+  EXPECT_EQ(seq->confidence(2, 16), 0.0);
+  EXPECT_DOUBLE_EQ(seq->points(3, 0), 3.0);
+}
+
+TEST(InterpolateTracker, RejectsBadKeysAndHonoursCancel) {
+  KeyframeMap none;
+  EXPECT_EQ(InterpolateKeyframes(none, 5).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  KeyframeMap late;
+  late[5] = Row(1.0);
+  EXPECT_THAT(std::string(InterpolateKeyframes(late, 5).status().message()),
+              HasSubstr("keyframe 5"));
+  KeyframeMap ok;
+  ok[0] = Row(1.0);
+  int calls = 0;
+  auto cancelled = InterpolateKeyframes(ok, 100, [&](int done, int total) {
+    ++calls;
+    EXPECT_EQ(total, 100);
+    return done < 3;
+  });
+  EXPECT_EQ(cancelled.status().code(), absl::StatusCode::kCancelled);
+  EXPECT_EQ(calls, 3);
+}
+
+v1::ClipChunk HeaderChunk(const std::string& tracker = "") {
+  v1::ClipChunk c;
+  c.mutable_header()->set_character("nezha");
+  c.mutable_header()->set_motion_class("run");
+  c.mutable_header()->set_fps(12);
+  c.mutable_header()->set_tracker(tracker);
+  return c;
+}
+
+v1::ClipChunk FrameChunk(int w, int h) {
+  cv::Mat img(h, w, CV_8UC3, cv::Scalar(200, 100, 50));
+  std::vector<uchar> png;
+  cv::imencode(".png", img, png);
+  v1::ClipChunk c;
+  c.set_frame(std::string(png.begin(), png.end()));
+  return c;
+}
+
+v1::ClipChunk KeyChunk(int index, double v) {
+  v1::ClipChunk c;
+  c.mutable_keyframe()->set_frame_index(index);
+  for (int i = 0; i < kFeatureDim; ++i) c.mutable_keyframe()->add_points(v);
+  return c;
+}
+
+TEST(ClipExtraction, FullStreamYieldsLabelledImageSequence) {
+  ClipExtraction x;
+  ASSERT_TRUE(x.Accept(HeaderChunk()).ok());
+  ASSERT_TRUE(x.Accept(KeyChunk(0, 4.0)).ok());
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(x.Accept(FrameChunk(32, 24)).ok());
+  ASSERT_TRUE(x.Accept(KeyChunk(4, 8.0)).ok());
+  int progress_calls = 0;
+  auto seq = x.Finish([&](int, int) { return ++progress_calls > 0; });
+  ASSERT_TRUE(seq.ok()) << seq.status();
+  EXPECT_EQ(progress_calls, 5);
+  EXPECT_EQ(seq->num_frames(), 5);
+  EXPECT_EQ(seq->character, "nezha");
+  EXPECT_EQ(seq->motion_class, "run");
+  EXPECT_EQ(seq->fps, 12);
+  EXPECT_EQ(seq->image_width, 32);
+  EXPECT_EQ(seq->image_height, 24);
+  EXPECT_DOUBLE_EQ(seq->points(2, 9), 6.0);
+  EXPECT_EQ(x.header().tracker(), "interpolate");
+}
+
+TEST(ClipExtraction, ProtocolViolationsAreInvalidArgument) {
+  ClipExtraction no_header;
+  EXPECT_THAT(std::string(no_header.Accept(FrameChunk(8, 8)).message()),
+              HasSubstr("header"));
+
+  ClipExtraction bad_tracker;
+  const auto st = bad_tracker.Accept(HeaderChunk("contour"));
+  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(st.message()), HasSubstr("interpolate"));
+
+  ClipExtraction frames;
+  ASSERT_TRUE(frames.Accept(HeaderChunk()).ok());
+  ASSERT_TRUE(frames.Accept(FrameChunk(16, 16)).ok());
+  v1::ClipChunk garbage;
+  garbage.set_frame("not an image");
+  EXPECT_THAT(std::string(frames.Accept(garbage).message()), HasSubstr("frame 1"));
+  EXPECT_THAT(std::string(frames.Accept(FrameChunk(16, 20)).message()),
+              HasSubstr("16 x 20"));
+  v1::ClipChunk short_key = KeyChunk(0, 1.0);
+  short_key.mutable_keyframe()->mutable_points()->RemoveLast();
+  EXPECT_THAT(std::string(frames.Accept(short_key).message()), HasSubstr("34"));
+  ASSERT_TRUE(frames.Accept(KeyChunk(9, 1.0)).ok());  // range checked at end
+  EXPECT_THAT(std::string(frames.Finish(nullptr).status().message()),
+              HasSubstr("keyframe 9"));
+}
+
+TEST(ClipExtraction, HeaderSizeMustMatchFrames) {
+  ClipExtraction x;
+  v1::ClipChunk h = HeaderChunk();
+  h.mutable_header()->set_width(64);
+  h.mutable_header()->set_height(48);
+  ASSERT_TRUE(x.Accept(h).ok());
+  EXPECT_FALSE(x.Accept(FrameChunk(32, 48)).ok());
+  EXPECT_TRUE(x.Accept(FrameChunk(64, 48)).ok());
+}
+
+TEST(MotionImport, InfersFormatFromExtensionAndContent) {
+  EXPECT_EQ(*InferMotionFormat("a/walk.BVH", ""), v1::MOTION_FORMAT_BVH);
+  EXPECT_EQ(*InferMotionFormat("x.csv", ""), v1::MOTION_FORMAT_SEQUENCE_CSV);
+  EXPECT_EQ(*InferMotionFormat("char_cfg.yaml", ""), v1::MOTION_FORMAT_CHAR_CFG);
+  EXPECT_EQ(*InferMotionFormat("s.json", R"({"format":"toonstyle.sequence"})"),
+            v1::MOTION_FORMAT_SEQUENCE_JSON);
+  EXPECT_EQ(*InferMotionFormat("k.json", R"({"annotations":[]})"),
+            v1::MOTION_FORMAT_COCO);
+  EXPECT_EQ(*InferMotionFormat("k.json", R"({"people":[]})"),
+            v1::MOTION_FORMAT_OPENPOSE);
+  EXPECT_THAT(std::string(InferMotionFormat("clip.mov", "").status().message()),
+              HasSubstr("clip.mov"));
+  EXPECT_FALSE(InferMotionFormat("x.json", "{oops").ok());
+}
+
+TEST(MotionImport, ImporterErrorsAreInvalidArgumentWithFileName) {
+  v1::ImportMotionRequest r;
+  r.set_file_name("broken.bvh");
+  r.set_content("HIERARCHY\nROOT Hips {\n");
+  auto out = ImportMotion(r);
+  ASSERT_EQ(out.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(out.status().message()), HasSubstr("broken.bvh"));
+  r.set_format(v1::MOTION_FORMAT_SEQUENCE_JSON);
+  r.set_content("[1, 2]");
+  EXPECT_EQ(ImportMotion(r).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+std::string FirstBandaiBvh(const std::string& dir) {
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    if (e.path().extension() == ".bvh") return e.path().string();
+  }
+  return "";
+}
+
+TEST(MotionImport, BvhLabelsComeFromTheFileNameWhenNotGiven) {
+  const std::string dir = TOONSTYLE_SHARED_FILE("data/bandai1");
+  const std::string path = FirstBandaiBvh(dir);
+  ASSERT_FALSE(path.empty());
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  v1::ImportMotionRequest r;
+  r.set_file_name("dataset-1_walk_happy_002.bvh");  // labels from this name
+  r.set_content(text.str());
+  auto out = ImportMotion(r);
+  ASSERT_TRUE(out.ok()) << out.status();
+  EXPECT_EQ(out->sequence().character(), "happy");
+  EXPECT_EQ(out->sequence().motion_class(), "walk");
+  EXPECT_GT(out->sequence().num_frames(), 0);
+  EXPECT_EQ(out->sequence().points_size(),
+            out->sequence().num_frames() * kFeatureDim);
+  r.set_character("sad");
+  r.set_motion_class("run");
+  auto labelled = ImportMotion(r);
+  ASSERT_TRUE(labelled.ok());
+  EXPECT_EQ(labelled->sequence().character(), "sad");
+  EXPECT_EQ(labelled->sequence().motion_class(), "run");
+}
+
+}  // namespace
+}  // namespace toonstyle::service
