@@ -212,6 +212,21 @@ TEST(EncodeFixedV, ReachesNearZeroErrorOnRowsFromThatV) {
   EXPECT_LT(s->final_objective, 0.02 * s->initial_objective);
 }
 
+TEST(SparseCode, HandlesZeroMatrixAndSingleRow) {
+  NnsfOptions o;
+  o.rank = 3;
+  o.max_iter = 50;
+  for (const Eigen::MatrixXd& x : {Eigen::MatrixXd(Eigen::MatrixXd::Zero(7, 5)),
+                                   Eigen::MatrixXd(Eigen::MatrixXd::Constant(1, 5, 2.0))}) {
+    Factors f;
+    absl::StatusOr<Summary> s = SparseCode(x, o, &f);
+    ASSERT_TRUE(s.ok()) << s.status();
+    EXPECT_NE(s->termination, TerminationType::kFailed) << s->message;
+    ExpectMonotone(*s);
+    ExpectValidFactors(f);
+  }
+}
+
 TEST(SparseCode, RejectsInvalidInputsWithMessages) {
   std::mt19937_64 rng(13);
   Eigen::MatrixXd x = Uniform(10, 6, &rng);
