@@ -3,7 +3,8 @@ set(PROTO_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/toonstyle/v1/common.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/toonstyle/v1/extractor.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/toonstyle/v1/model.proto
-  ${CMAKE_CURRENT_SOURCE_DIR}/toonstyle/v1/renderer.proto)
+  ${CMAKE_CURRENT_SOURCE_DIR}/toonstyle/v1/renderer.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/grpc/health/v1/health.proto)
 
 add_library(toonstyle_proto ${PROTO_FILES})
 add_library(toonstyle::proto ALIAS toonstyle_proto)

@@ -108,6 +108,10 @@ absl::StatusOr<int64_t> ModelCore::RunJob(const JobSpec& spec, JobControl& contr
   };
   auto model = style::TrainStyleModel(*seqs, options, progress);
   if (!model.ok()) {
+    if (control.cancelled()) {
+      logger_->info("event=job_cancelled model={}", spec.model);
+      return absl::CancelledError(model.status().message());
+    }
     logger_->error("event=job_failed model={} message=\"{}\"", spec.model,
                    std::string(model.status().message()));
     return model.status();

@@ -1,0 +1,13 @@
+# Multi-process tests: the real service binaries and the real CLI.
+toonstyle_add_test(toonstyle_integration_test
+  SOURCES services_test.cc cluster.cc
+  DEPS toonstyle::proto toonstyle::service_common toonstyle::io toonstyle::sample
+       toonstyle::skeleton ${OpenCV_LIBS})
+target_include_directories(toonstyle_integration_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(toonstyle_integration_test PRIVATE
+  TOONSTYLE_EXTRACTOR_BIN="$<TARGET_FILE:toonstyle-extractor>"
+  TOONSTYLE_MODEL_BIN="$<TARGET_FILE:toonstyle-model>"
+  TOONSTYLE_RENDERER_BIN="$<TARGET_FILE:toonstyle-renderer>"
+  TOONSTYLE_CLI_BIN="$<TARGET_FILE:toonstyle>")
+add_dependencies(toonstyle_integration_test
+  toonstyle-extractor toonstyle-model toonstyle-renderer toonstyle)

@@ -1,0 +1,69 @@
+// Starts the three real service binaries on loopback with ephemeral ports
+// (each writes its bound port to a file), waits until each answers the gRPC
+// health check, and stops them with SIGTERM, recording their exit codes.
+//
+// Thread-safety: one cluster per test; not shared between threads.
+#pragma once
+
+#include <sys/types.h>
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <grpcpp/grpcpp.h>
+
+namespace toonstyle::testing {
+
+struct ServiceProcess {
+  std::string name;       // "extractor", "model", "renderer"
+  std::string binary;
+  pid_t pid = -1;
+  int port = 0;
+  std::string address;    // 127.0.0.1:<port>
+  std::filesystem::path log;
+};
+
+class ServiceCluster {
+ public:
+  // `work` is a fresh folder for port files, logs and the model's data.
+  explicit ServiceCluster(std::filesystem::path work);
+  ~ServiceCluster();  // kills whatever still runs
+
+  // Starts every service; false (with *error) if one fails to come up
+  // within `timeout_s`.
+  bool Start(std::string* error, double timeout_s = 60);
+  // SIGTERM to each, waits up to `timeout_s`; returns name -> exit code
+  // (-1 when it had to be killed).
+  std::map<std::string, int> Stop(double timeout_s = 30);
+  // True if the process is still running.
+  bool Alive(const std::string& name) const;
+  // "SERVING", "NOT_SERVING", ... or the RPC error.
+  std::string Health(const std::string& name, const std::string& service = "") const;
+
+  const ServiceProcess& service(const std::string& name) const;
+  std::shared_ptr<grpc::Channel> Channel(const std::string& name) const;
+  const std::filesystem::path& work() const { return work_; }
+  std::filesystem::path data_dir() const { return work_ / "data"; }
+  // Environment settings that point the CLI at this cluster.
+  std::vector<std::string> ClientEnv() const;
+  std::string Logs(const std::string& name) const;
+
+ private:
+  std::filesystem::path work_;
+  std::vector<ServiceProcess> procs_;
+};
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+// Runs argv with extra environment entries ("K=V"), capturing output.
+CommandResult RunCommand(const std::vector<std::string>& argv,
+                         const std::vector<std::string>& env = {},
+                         double timeout_s = 600);
+
+}  // namespace toonstyle::testing
