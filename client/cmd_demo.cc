@@ -117,8 +117,6 @@ int RunDemo(const Endpoints& ep, const ArgList& raw) {
   train.set_dataset("demo");
   train.set_model(model_name);
   train.mutable_options()->set_mode("paper");
-  train.mutable_options()->set_alpha(-1);
-  train.mutable_options()->set_beta(-1);
   if (quick) train.mutable_options()->set_max_iter(60);
   auto job = model.StartTraining(train);
   if (!job.ok()) return Fail("demo", job.status());

@@ -193,13 +193,9 @@ absl::StatusOr<v1::TrainRequest> TrainRequestFromArgs(const Args& args) {
   auto* o = r.mutable_options();
   o->set_mode("paper");
   auto rank = args.GetInt("rank", 0);
-  auto alpha = args.GetDouble("alpha", -1);
-  auto beta = args.GetDouble("beta", -1);
   auto max_iter = args.GetInt("max-iter", 0);
-  auto tol = args.GetDouble("tol", 0);
   auto seed = args.GetInt("seed", 0);
-  for (const absl::Status& st : {rank.status(), alpha.status(), beta.status(),
-                                 max_iter.status(), tol.status(), seed.status()}) {
+  for (const absl::Status& st : {rank.status(), max_iter.status(), seed.status()}) {
     if (!st.ok()) return st;
   }
   if (*rank < 0 || *max_iter < 0 || *seed < 0) {
@@ -207,11 +203,25 @@ absl::StatusOr<v1::TrainRequest> TrainRequestFromArgs(const Args& args) {
         "--rank, --max-iter and --seed must be >= 0");
   }
   o->set_rank(static_cast<int>(*rank));
-  o->set_alpha(*alpha);
-  o->set_beta(*beta);
   o->set_max_iter(static_cast<int>(*max_iter));
-  o->set_tol(*tol);
   o->set_seed(static_cast<uint64_t>(*seed));
+  // alpha, beta and tol are proto3 optional: set only when given, so the
+  // server's defaults apply otherwise.
+  if (args.Has("alpha")) {
+    auto v = args.GetDouble("alpha", 0);
+    if (!v.ok()) return v.status();
+    o->set_alpha(*v);
+  }
+  if (args.Has("beta")) {
+    auto v = args.GetDouble("beta", 0);
+    if (!v.ok()) return v.status();
+    o->set_beta(*v);
+  }
+  if (args.Has("tol")) {
+    auto v = args.GetDouble("tol", 0);
+    if (!v.ok()) return v.status();
+    o->set_tol(*v);
+  }
   const std::string step = args.GetOr("step", "");
   if (!step.empty() && step != "adaptive" && step != "lipschitz") {
     return absl::InvalidArgumentError("--step: adaptive or lipschitz, got '" +
