@@ -4,6 +4,9 @@
 // (SEQUENCE_JSON, proving the import path) -> dataset "demo" -> NNSF training
 // with progress -> translate character A's walk into B's style -> a
 // side-by-side MP4 (source | translated into B | a real clip of B walking).
+#include <grpcpp/create_channel.h>
+#include <grpcpp/security/credentials.h>
+
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -19,14 +22,16 @@ namespace toonstyle::cli {
 namespace {
 
 constexpr char kDemoUsage[] =
-    "usage: toonstyle demo [--out DIR] [--model NAME] [--quick]\n"
+    "usage: toonstyle demo [--out DIR] [--model NAME] [--quick] [--wait S]\n"
     "Generates the sample library (3 characters x walk/jump/wave), imports it\n"
     "through the extractor, trains model NAME (default demo) on dataset\n"
     "'demo', translates a walk of the first character into the second's\n"
     "style and renders DIR/demo.mp4 (source | translated | real example).\n"
     "  --out DIR     output folder (default toonstyle-demo)\n"
     "  --model NAME  model name (default demo)\n"
-    "  --quick       fewer, shorter clips and fewer iterations\n";
+    "  --quick       fewer, shorter clips and fewer iterations\n"
+    "  --wait S      first wait up to S seconds for all three services to\n"
+    "                accept connections (default 0: no waiting)\n";
 
 using Clock = std::chrono::steady_clock;
 
@@ -43,11 +48,36 @@ const v1::SkeletonSequence* FindClip(
   return nullptr;
 }
 
+// Blocks until every service accepts a connection or `wait_s` passes; for
+// containers started together (docker-compose), where healthchecks may not
+// run and the client must wait for readiness itself.
+absl::Status WaitForServices(const Endpoints& ep, double wait_s) {
+  const auto deadline =
+      std::chrono::system_clock::now() +
+      std::chrono::milliseconds(static_cast<long long>(wait_s * 1000));
+  const std::pair<const char*, const std::string*> services[] = {
+      {"extractor", &ep.extractor}, {"model", &ep.model}, {"renderer", &ep.renderer}};
+  for (const auto& [name, address] : services) {
+    grpc::ChannelArguments args;
+    // Retry every second at most, so a service that comes up late is seen
+    // soon instead of after gRPC's default exponential backoff.
+    args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 1000);
+    auto channel = grpc::CreateCustomChannel(
+        *address, grpc::InsecureChannelCredentials(), args);
+    if (!channel->WaitForConnected(deadline)) {
+      return absl::DeadlineExceededError(
+          absl::StrCat(name, " service at ", *address, " did not accept a ",
+                       "connection within --wait ", wait_s, " s"));
+    }
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 int RunDemo(const Endpoints& ep, const ArgList& raw) {
   ArgSpec spec;
-  spec.value_flags = {"out", "model"};
+  spec.value_flags = {"out", "model", "wait"};
   spec.bool_flags = {"quick"};
   int code = 0;
   auto args = ParseOrExit("demo", raw, spec, kDemoUsage, &code);
@@ -55,6 +85,18 @@ int RunDemo(const Endpoints& ep, const ArgList& raw) {
   const std::filesystem::path dir = args->GetOr("out", "toonstyle-demo");
   const std::string model_name = args->GetOr("model", "demo");
   const bool quick = args->Has("quick");
+  auto wait_s = args->GetDouble("wait", 0);
+  if (!wait_s.ok()) return UsageError("demo", wait_s.status(), kDemoUsage);
+  if (*wait_s < 0) {
+    return UsageError("demo", absl::InvalidArgumentError("--wait must be >= 0"),
+                      kDemoUsage);
+  }
+  if (*wait_s > 0) {
+    const auto tw = Clock::now();
+    if (auto st = WaitForServices(ep, *wait_s); !st.ok()) return Fail("demo", st);
+    std::cerr << "[0/5] all three services answered after " << Seconds(tw)
+              << " s\n";
+  }
   const auto t0 = Clock::now();
 
   // 1. Sample library, written as sequence JSON.
