@@ -224,7 +224,7 @@ int RunDemo(const Endpoints& ep, const ArgList& raw) {
             << "  import:      " << imported.size() << " clips via extractor ("
             << t_import << " s)\n"
             << "  training:    model " << model_name << " version "
-            << done->version() << ", " << done->iteration()
+            << done->version() << ", " << done->total_iterations()
             << " iterations, objective " << done->objective() << " ("
             << t_train << " s)\n"
             << "  translation: " << a << " walk -> " << b << ", "

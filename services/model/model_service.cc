@@ -42,6 +42,7 @@ void FillJob(const JobSnapshot& s, v1::Job* out) {
   out->set_stage(s.stage);
   out->set_message(s.message);
   out->set_version(s.version);
+  out->set_total_iterations(s.total_iterations);
 }
 
 void FillVersion(int64_t version, const nlohmann::json& meta, v1::ModelVersion* out) {

@@ -23,6 +23,7 @@ class TrainingJobs::Control : public JobControl {
     s.stage = stage;
     s.max_iter = max_iter;
     s.iteration = record.iteration;
+    if (record.iteration > 0) ++s.total_iterations;
     s.objective = record.objective;
     s.point = record;
     ++s.sequence;

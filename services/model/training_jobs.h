@@ -44,6 +44,7 @@ struct JobSnapshot {
   std::string stage;
   int iteration = 0;     // within the current stage
   int max_iter = 0;      // of the current stage
+  int total_iterations = 0;  // over all stages
   double objective = 0;  // latest objective reported
   std::optional<nnsf::IterationRecord> point;
   std::string message;   // failure reason or summary
