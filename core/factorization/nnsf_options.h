@@ -87,6 +87,7 @@ struct IterationRecord {
   double reconstruction = 0;  // 1/2 ||X - U V||_F^2
   double sparsity = 0;        // alpha * sum(V)
   double step = 0;            // the xi that was accepted (0 if U was left unchanged)
+  int passes = 0;             // row passes over X this iteration (1 + rejected trial steps)
 };
 
 enum class TerminationType { kConverged, kMaxIterations, kCancelled, kFailed };

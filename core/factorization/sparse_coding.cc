@@ -140,7 +140,8 @@ Summary RunAlgorithm1(const PackedMatrix& x, const NnsfOptions& o, const RunSpec
       summary.message = absl::StrCat("objective became non-finite at iteration ", it);
       break;
     }
-    const IterationRecord rec{it, next.total(), next.reconstruction, next.sparsity, accepted};
+    const IterationRecord rec{it,       next.total(), next.reconstruction, next.sparsity,
+                              accepted, std::min(halvings, o.max_step_halvings) + 1};
     summary.history.push_back(rec);
     summary.iterations = it;
     const double decrease = (c.total() - next.total()) / std::max(std::abs(c.total()), 1e-300);
