@@ -7,6 +7,7 @@
 namespace toonstyle::nnsf::internal {
 namespace generic_kernel { ChunkKernelFn Get(); }
 namespace avx2_kernel { ChunkKernelFn Get(); }
+namespace avx512_kernel { ChunkKernelFn Get(); }
 
 namespace {
 
@@ -24,6 +25,8 @@ struct Kernel {
 Kernel SelectKernel() {
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
   __builtin_cpu_init();
+  // GCC's check includes the OS enabling the zmm state (XCR0).
+  if (__builtin_cpu_supports("avx512f")) return {avx512_kernel::Get(), "avx512f"};
   if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))
     return {avx2_kernel::Get(), "avx2+fma"};
 #endif

@@ -85,26 +85,33 @@ TEST(SparseCode, SameSeedBitIdenticalOtherSeedDifferent) {
   EXPECT_GT((a.V - c.V).norm(), 1e-6);
 }
 
-TEST(SparseCode, TwoThreadsAgreeWithOneThread) {
+TEST(SparseCode, TwoAndThreeThreadsBitIdenticalToOneThread) {
   std::mt19937_64 rng(5);
-  // More rows than one chunk (2048) so the threads really split the work.
-  const Eigen::MatrixXd x = Uniform(9000, 34, &rng, 0, 3);
+  // More rows than one chunk (2048) so the threads really split the work; an
+  // odd count so the blocked kernels run their zero-padded last block too.
+  const Eigen::MatrixXd x = Uniform(9001, 34, &rng, 0, 3);
   NnsfOptions o;
   o.rank = 16;
   o.max_iter = 15;
-  Factors one, two;
-  ASSERT_TRUE(SparseCode(x, o, &one).ok());
-  o.num_threads = 2;
-  absl::StatusOr<Summary> s = SparseCode(x, o, &two);
-  ASSERT_TRUE(s.ok());
-  EXPECT_LE((one.U - two.U).cwiseAbs().maxCoeff(), 1e-10);
-  EXPECT_LE((one.V - two.V).cwiseAbs().maxCoeff(), 1e-10);
-  ExpectValidFactors(two);
+  Factors one;
+  absl::StatusOr<Summary> s1 = SparseCode(x, o, &one);
+  ASSERT_TRUE(s1.ok());
+  for (int threads : {2, 3}) {
+    o.num_threads = threads;
+    Factors many;
+    absl::StatusOr<Summary> s = SparseCode(x, o, &many);
+    ASSERT_TRUE(s.ok());
+    EXPECT_TRUE((one.U.array() == many.U.array()).all()) << threads << " threads";
+    EXPECT_TRUE((one.V.array() == many.V.array()).all()) << threads << " threads";
+    EXPECT_EQ(s1->final_objective, s->final_objective) << threads << " threads";
+    ExpectValidFactors(many);
+  }
 }
 
 TEST(SparseCode, GenericKernelAgreesWithSelectedKernel) {
   std::mt19937_64 rng(6);
-  const Eigen::MatrixXd x = Uniform(3000, 34, &rng, 0, 3);
+  // 3003 rows: the last block of the blocked kernels is partly padding.
+  const Eigen::MatrixXd x = Uniform(3003, 34, &rng, 0, 3);
   for (int k : {7, 8, 16, 32}) {
     NnsfOptions o;
     o.rank = k;
@@ -118,6 +125,49 @@ TEST(SparseCode, GenericKernelAgreesWithSelectedKernel) {
     ASSERT_TRUE(ok);
     EXPECT_LE((selected.U - generic.U).cwiseAbs().maxCoeff(), 1e-8) << "k = " << k;
     EXPECT_LE((selected.V - generic.V).cwiseAbs().maxCoeff(), 1e-8) << "k = " << k;
+  }
+}
+
+// One pass of the kernel selected for this CPU (blocked AVX-512, AVX2 or
+// generic) against the generic one, on a chunk plus a 5-row tail, in both
+// modes (step, and evaluate only).
+TEST(RowPass, SelectedKernelMatchesGenericOnOnePass) {
+  std::mt19937_64 rng(8);
+  const int n = 2053, d = 34;
+  const Eigen::MatrixXd xc = Uniform(n, d, &rng, 0, 3);
+  const PackedMatrix::RowMajor x = xc;
+  for (int k : {5, 8, 16, 32}) {
+    const Eigen::MatrixXd vc = Uniform(k, d, &rng);
+    const PackedMatrix::RowMajor vt = vc.transpose();
+    const Eigen::MatrixXd m = vc * vc.transpose();
+    PackedMatrix::RowMajor u = Uniform(n, k, &rng);
+    u.rowwise().normalize();
+    for (double xi : {-1.0, 0.3 / m.norm()}) {
+      internal::RowPassArgs args;
+      args.x = x.data();
+      args.u = u.data();
+      args.vt = vt.data();
+      args.m = m.data();
+      args.n = n;
+      args.d = d;
+      args.k = k;
+      args.xi = xi;
+      PackedMatrix::RowMajor out_sel = u, out_gen = u;
+      internal::RowPassResult sel, gen;
+      args.u_out = out_sel.data();
+      internal::RunRowPass(args, 2, &sel);
+      internal::ForceGenericKernelForTesting(true);
+      args.u_out = out_gen.data();
+      internal::RunRowPass(args, 1, &gen);
+      internal::ForceGenericKernelForTesting(false);
+      ASSERT_EQ(sel.a.size(), gen.a.size());
+      for (size_t i = 0; i < sel.a.size(); ++i)
+        ASSERT_NEAR(sel.a[i], gen.a[i], 1e-9 * std::abs(gen.a[i]) + 1e-9) << "k " << k << " A " << i;
+      for (size_t i = 0; i < sel.b.size(); ++i)
+        ASSERT_NEAR(sel.b[i], gen.b[i], 1e-9 * std::abs(gen.b[i]) + 1e-9) << "k " << k << " B " << i;
+      EXPECT_LE((out_sel - out_gen).cwiseAbs().maxCoeff(), 1e-12) << "k " << k << " xi " << xi;
+      if (xi > 0) EXPECT_GT((out_sel - u).cwiseAbs().maxCoeff(), 1e-6) << "the step moved no code";
+    }
   }
 }
 
