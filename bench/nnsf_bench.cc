@@ -122,6 +122,7 @@ struct Timing {
   double mean_ms_per_iter = 0;  // includes the passes of rejected (halved) steps
   double cpu_ms_per_iter = 0;   // median, summed over threads
   double passes_per_iter = 0;   // mean row passes over X per iteration
+  double best_one_pass_ms = 0;  // fastest iteration that made one pass (least disturbed)
   int iterations = 0;
   double final_objective = 0;
 };
@@ -155,6 +156,8 @@ Timing TimeAlgorithm1(const PackedMatrix& x, int k, int threads,
     per.push_back(Ms(stamps[i - 1], stamps[i]));
     per_cpu.push_back(cpu[i] - cpu[i - 1]);
     t.passes_per_iter += passes[i];
+    if (passes[i] == 1 && (t.best_one_pass_ms == 0 || per.back() < t.best_one_pass_ms))
+      t.best_one_pass_ms = per.back();
   }
   for (double p : per) t.mean_ms_per_iter += p / per.size();
   t.passes_per_iter /= std::max<size_t>(1, per.size());
@@ -209,10 +212,12 @@ int main(int argc, char** argv) {
     for (StepRule rule : {StepRule::kAdaptive, StepRule::kLipschitz}) {
       const Timing tm = BestOf(*packed, k, t, rule, warmup, iters, runs);
       std::printf(
-          "threads %d: Algorithm 1 (%s) %8.2f ms/iter (mean %.2f, cpu %.2f ms, %.2f passes/iter), "
+          "threads %d: Algorithm 1 (%s) %8.2f ms/iter (mean %.2f, cpu %.2f ms, %.2f passes/iter, "
+          "fastest 1-pass iter %.2f), "
           "%.2fx floor, %.1fx faster than naive (C = %.6g after %d iters)\n",
           t, rule == StepRule::kAdaptive ? "adaptive " : "lipschitz", tm.ms_per_iter,
-          tm.mean_ms_per_iter, tm.cpu_ms_per_iter, tm.passes_per_iter, tm.ms_per_iter / floor_ms,
+          tm.mean_ms_per_iter, tm.cpu_ms_per_iter, tm.passes_per_iter, tm.best_one_pass_ms,
+          tm.ms_per_iter / floor_ms,
           naive / tm.ms_per_iter, tm.final_objective, tm.iterations);
       if (t == max_threads && rule == StepRule::kAdaptive) {
         floor_default = floor_ms;

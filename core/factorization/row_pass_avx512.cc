@@ -16,6 +16,9 @@
 #include "core/factorization/row_pass.h"
 
 #include <algorithm>
+#include <cstdint>
+
+#include <immintrin.h>
 
 namespace toonstyle::nnsf::internal {
 namespace avx512_kernel {
@@ -32,6 +35,30 @@ inline V8 Load8(const double* p) {
   return v;
 }
 inline void Store8(double* p, V8 v) { __builtin_memcpy(p, &v, sizeof(v)); }
+// Stores of the new codes bypass the cache (non-temporal): U' is n by k, far
+// larger than the caches, and only read again by the next pass. This spares
+// the read-for-ownership of every destination line, about a fifth of the
+// bytes a pass moves (X read, U read, U' written), and the pass is
+// memory-bound once the arithmetic is blocked. Eigen only guarantees 16-byte
+// alignment, hence the 128-bit form; the write-combining buffers merge
+// consecutive ones into full lines.
+enum class StoreKind { kPlain, kStream16, kStream64 };
+
+template <StoreKind S>
+inline void StoreOut(double* p, V8 v) {
+  if constexpr (S == StoreKind::kStream64) {
+    _mm512_stream_pd(p, reinterpret_cast<__m512d>(v));
+  } else if constexpr (S == StoreKind::kStream16) {
+    const __m512 w = reinterpret_cast<__m512>(v);  // the 128-bit lanes, by AVX-512F shuffles
+    _mm_stream_pd(p, _mm_castps_pd(_mm512_castps512_ps128(w)));
+    _mm_stream_pd(p + 2, _mm_castps_pd(_mm512_extractf32x4_ps(w, 1)));
+    _mm_stream_pd(p + 4, _mm_castps_pd(_mm512_extractf32x4_ps(w, 2)));
+    _mm_stream_pd(p + 6, _mm_castps_pd(_mm512_extractf32x4_ps(w, 3)));
+  } else {
+    Store8(p, v);
+  }
+}
+
 inline V8 Splat8(double s) { return V8{s, s, s, s, s, s, s, s}; }
 inline double Sum8(V8 v) {
   return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
@@ -41,7 +68,7 @@ inline double Sum8(V8 v) {
 // 1-3 into u_out (first `rows` rows only), then A^T += x^T u', B += u'^T u'
 // (upper block triangle). Rows past `rows` must be zero in x and u, so they
 // add nothing.
-template <int NV, int R>
+template <int NV, int R, StoreKind S>
 inline void Block(const RowPassArgs& a, const double* x, const double* u, double* u_out,
                   int rows, double* at, double* b) {
   constexpr int k = 8 * NV;
@@ -99,7 +126,7 @@ inline void Block(const RowPassArgs& a, const double* x, const double* u, double
       }
       if (r < rows)
 #pragma GCC unroll 8
-        for (int v = 0; v < NV; ++v) Store8(u_out + r * k + 8 * v, n[r][v]);
+        for (int v = 0; v < NV; ++v) StoreOut<S>(u_out + r * k + 8 * v, n[r][v]);
     }
   }
   alignas(64) double nb[R * k];  // the new codes again, for scalar broadcasts
@@ -134,22 +161,35 @@ inline void Block(const RowPassArgs& a, const double* x, const double* u, double
   }
 }
 
-template <int NV, int R>
-void BlockedKernel(const RowPassArgs& a, int64_t begin, int64_t end, double* at, double* b) {
+template <int NV, int R, StoreKind S>
+void BlockedRows(const RowPassArgs& a, int64_t begin, int64_t end, double* at, double* b) {
   constexpr int k = 8 * NV;
   const int d = a.d;
-  std::fill(at, at + static_cast<int64_t>(d) * k, 0.0);
-  std::fill(b, b + k * k, 0.0);
   auto out = [&](int64_t row) { return a.xi >= 0 ? a.u_out + row * k : nullptr; };
   int64_t r = begin;
-  for (; r + R <= end; r += R) Block<NV, R>(a, a.x + r * d, a.u + r * k, out(r), R, at, b);
+  for (; r + R <= end; r += R) Block<NV, R, S>(a, a.x + r * d, a.u + r * k, out(r), R, at, b);
   if (r < end) {  // the last rows of the chunk, zero-padded to a full block
     const int rows = static_cast<int>(end - r);
     double xs[R * kMaxD] = {}, us[R * k] = {};
     std::copy(a.x + r * d, a.x + end * d, xs);
     std::copy(a.u + r * k, a.u + end * k, us);
-    Block<NV, R>(a, xs, us, out(r), rows, at, b);
+    Block<NV, R, S>(a, xs, us, out(r), rows, at, b);
   }
+  if constexpr (S != StoreKind::kPlain) _mm_sfence();  // order the streamed codes before the join
+}
+
+template <int NV, int R>
+void BlockedKernel(const RowPassArgs& a, int64_t begin, int64_t end, double* at, double* b) {
+  constexpr int k = 8 * NV;
+  std::fill(at, at + static_cast<int64_t>(a.d) * k, 0.0);
+  std::fill(b, b + k * k, 0.0);
+  const auto address = reinterpret_cast<std::uintptr_t>(a.u_out);
+  if (a.xi < 0 || address % 16 != 0)
+    BlockedRows<NV, R, StoreKind::kPlain>(a, begin, end, at, b);
+  else if (address % 64 == 0)
+    BlockedRows<NV, R, StoreKind::kStream64>(a, begin, end, at, b);
+  else
+    BlockedRows<NV, R, StoreKind::kStream16>(a, begin, end, at, b);
 }
 
 void ChunkKernelAvx512(const RowPassArgs& a, int64_t begin, int64_t end, double* at,
