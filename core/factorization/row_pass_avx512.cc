@@ -49,11 +49,8 @@ inline void StoreOut(double* p, V8 v) {
   if constexpr (S == StoreKind::kStream64) {
     _mm512_stream_pd(p, reinterpret_cast<__m512d>(v));
   } else if constexpr (S == StoreKind::kStream16) {
-    const __m512 w = reinterpret_cast<__m512>(v);  // the 128-bit lanes, by AVX-512F shuffles
-    _mm_stream_pd(p, _mm_castps_pd(_mm512_castps512_ps128(w)));
-    _mm_stream_pd(p + 2, _mm_castps_pd(_mm512_extractf32x4_ps(w, 1)));
-    _mm_stream_pd(p + 4, _mm_castps_pd(_mm512_extractf32x4_ps(w, 2)));
-    _mm_stream_pd(p + 6, _mm_castps_pd(_mm512_extractf32x4_ps(w, 3)));
+#pragma GCC unroll 4
+    for (int h = 0; h < 4; ++h) _mm_stream_pd(p + 2 * h, __m128d{v[2 * h], v[2 * h + 1]});
   } else {
     Store8(p, v);
   }
