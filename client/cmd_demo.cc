@@ -22,7 +22,7 @@ namespace toonstyle::cli {
 namespace {
 
 constexpr char kDemoUsage[] =
-    "usage: toonstyle demo [--out DIR] [--model NAME] [--quick] [--wait S]\n"
+    "usage: toonstyle demo [--out DIR] [--model NAME] [--quick] [--rank K] [--wait S]\n"
     "Generates the sample library (3 characters x walk/jump/wave), imports it\n"
     "through the extractor, trains model NAME (default demo) on dataset\n"
     "'demo', translates a walk of the first character into the second's\n"
@@ -30,6 +30,10 @@ constexpr char kDemoUsage[] =
     "  --out DIR     output folder (default toonstyle-demo)\n"
     "  --model NAME  model name (default demo)\n"
     "  --quick       fewer, shorter clips and fewer iterations\n"
+    "  --rank K      NNSF rank (default 8: with 3 characters x 3 motions a\n"
+    "                small rank makes the pooled components shared motion\n"
+    "                parts rather than one character's poses, so each\n"
+    "                character's V carries its own style of them)\n"
     "  --wait S      first wait up to S seconds for all three services to\n"
     "                accept connections (default 0: no waiting)\n";
 
@@ -77,7 +81,7 @@ absl::Status WaitForServices(const Endpoints& ep, double wait_s) {
 
 int RunDemo(const Endpoints& ep, const ArgList& raw) {
   ArgSpec spec;
-  spec.value_flags = {"out", "model", "wait"};
+  spec.value_flags = {"out", "model", "wait", "rank"};
   spec.bool_flags = {"quick"};
   int code = 0;
   auto args = ParseOrExit("demo", raw, spec, kDemoUsage, &code);
@@ -85,6 +89,12 @@ int RunDemo(const Endpoints& ep, const ArgList& raw) {
   const std::filesystem::path dir = args->GetOr("out", "toonstyle-demo");
   const std::string model_name = args->GetOr("model", "demo");
   const bool quick = args->Has("quick");
+  auto rank = args->GetInt("rank", 8);
+  if (!rank.ok()) return UsageError("demo", rank.status(), kDemoUsage);
+  if (*rank < 1 || *rank > 136) {
+    return UsageError("demo", absl::InvalidArgumentError("--rank must be in 1..136"),
+                      kDemoUsage);
+  }
   auto wait_s = args->GetDouble("wait", 0);
   if (!wait_s.ok()) return UsageError("demo", wait_s.status(), kDemoUsage);
   if (*wait_s < 0) {
@@ -159,6 +169,7 @@ int RunDemo(const Endpoints& ep, const ArgList& raw) {
   train.set_dataset("demo");
   train.set_model(model_name);
   train.mutable_options()->set_mode("paper");
+  train.mutable_options()->set_rank(static_cast<int>(*rank));
   if (quick) train.mutable_options()->set_max_iter(60);
   auto job = model.StartTraining(train);
   if (!job.ok()) return Fail("demo", job.status());

@@ -1,5 +1,7 @@
 // `toonstyle render`: skeleton video (MP4) or PNG frames of one or more
 // sequences side by side, through the renderer service.
+#include <unistd.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -42,7 +44,12 @@ absl::StatusOr<RenderSummary> RenderToPath(RendererClient& renderer,
   auto st = renderer.Render(request, [&](const v1::RenderChunk& c) {
     summary.frames = c.frames_total();
     if (!quiet && c.frames_total() > 0) {
-      std::fprintf(stderr, "\rrendering %d/%d", c.frames_done(), c.frames_total());
+      static const bool tty = ::isatty(STDERR_FILENO) != 0;
+      if (tty) {
+        std::fprintf(stderr, "\rrendering %d/%d", c.frames_done(), c.frames_total());
+      } else if (c.frames_done() == c.frames_total() && c.data().empty()) {
+        std::fprintf(stderr, "rendered %d frames\n", c.frames_total());
+      }
     }
     if (png) {
       if (c.data().empty()) return true;
@@ -57,7 +64,7 @@ absl::StatusOr<RenderSummary> RenderToPath(RendererClient& renderer,
     video += c.data();
     return true;
   });
-  if (!quiet) std::fprintf(stderr, "\n");
+  if (!quiet && ::isatty(STDERR_FILENO)) std::fprintf(stderr, "\n");
   if (!write_error.ok()) return write_error;
   if (!st.ok()) return st;
   if (!png) {

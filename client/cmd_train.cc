@@ -1,5 +1,6 @@
 // `toonstyle train` and `toonstyle jobs ...`: start NNSF training, follow a
 // job with a progress bar on stderr, list / show / cancel jobs.
+#include <unistd.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -74,20 +75,28 @@ absl::StatusOr<v1::Job> WatchWithProgress(ModelClient& model,
   v1::Job last;
   absl::Status st;
   bool interrupted = false;
+  const bool tty = ::isatty(STDERR_FILENO) != 0;
   {
     InterruptWatcher watcher(&handle);
     st = model.WatchJob(
         id,
         [&](const v1::JobEvent& e) {
+          const bool new_stage = e.job().stage() != last.stage();
           last = e.job();
-          std::fprintf(stderr, "\r%s", ProgressLine(last, 30).c_str());
+          if (tty) {
+            std::fprintf(stderr, "\r%s", ProgressLine(last, 30).c_str());
+          } else if (new_stage || last.iteration() % 50 == 0) {
+            // Not a terminal (a log, CI): one line per stage and every 50
+            // iterations instead of a redrawn bar.
+            std::fprintf(stderr, "%s\n", ProgressLine(last, 30).c_str());
+          }
           std::fflush(stderr);
           return true;
         },
         &handle);
     interrupted = watcher.interrupted();
   }
-  std::fprintf(stderr, "\n");
+  if (tty) std::fprintf(stderr, "\n");
   if (interrupted) {
     *detached = true;
     std::cerr << "detached; the job keeps running. Re-attach with: "

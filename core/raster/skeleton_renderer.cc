@@ -201,7 +201,8 @@ absl::StatusOr<SkeletonRenderer> SkeletonRenderer::Create(
   const double head_data = kHeadRadiusPerBone * HeadBoneLength(sequence, figure);
   lo.array() -= head_data;
   hi.array() += head_data;
-  const Eigen::Vector2d span = (hi - lo).cwiseMax(1e-9);
+  Eigen::Vector2d span = (hi - lo).cwiseMax(1e-9);
+  if (options.shared_span > 0) span = Eigen::Vector2d::Constant(options.shared_span);
 
   // Everything drawn stays at most `pad` pixels beyond a key point (or the
   // head circle), so shrinking the box by it keeps strokes inside the frame.
@@ -306,6 +307,25 @@ cv::Mat SkeletonRenderer::RenderFrame(int f) const {
                 cv::LINE_AA);
   }
   return img;
+}
+
+double SkeletonRenderer::DataSpan(const SkeletonSequence& sequence) {
+  const double inf = std::numeric_limits<double>::infinity();
+  Eigen::Vector2d lo(inf, inf), hi(-inf, -inf);
+  bool any = false;
+  for (int f = 0; f < sequence.num_frames(); ++f) {
+    for (int j = 0; j < kNumJoints; ++j) {
+      const Eigen::Vector2d p = sequence.at(f, j);
+      if (!Present(p)) continue;
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+      any = true;
+    }
+  }
+  if (!any) return 0;
+  const double figure = std::max((hi - lo).maxCoeff(), 1e-9);
+  const double head_data = kHeadRadiusPerBone * HeadBoneLength(sequence, figure);
+  return (hi - lo).maxCoeff() + 2 * head_data;
 }
 
 }  // namespace toonstyle::raster

@@ -51,6 +51,11 @@ struct SkeletonRenderOptions {
   bool keep_image_coordinates = false;
   // Draws the pelvis path of all frames up to the current one.
   bool draw_trail = false;
+  // When > 0: the data extent (largest of width and height, in the
+  // sequence's units, head circle included) that fills the frame, instead of
+  // this clip's own; panels given the same span share one scale, so body
+  // sizes compare across them. Each clip stays centred on its own bounds.
+  double shared_span = 0;
   // Text drawn in the top-left corner (e.g. character and motion class).
   std::string label;
   // Requires even width and height (H.264 / yuv420p cannot encode odd ones).
@@ -79,6 +84,11 @@ class SkeletonRenderer {
   // field on failure) and computes the fit transform for all frames.
   static absl::StatusOr<SkeletonRenderer> Create(
       const SkeletonSequence& sequence, const SkeletonRenderOptions& options);
+
+  // The extent Create fits (largest of width and height over all frames,
+  // head circle included), for a shared_span across panels; 0 when no point
+  // is present.
+  static double DataSpan(const SkeletonSequence& sequence);
 
   // Frame f as a CV_8UC3 BGR image of options.width x options.height.
   // A frame index outside [0, num_frames()) yields the background alone.

@@ -52,6 +52,15 @@ absl::StatusOr<PanelComposer> PanelComposer::Create(
     return absl::InvalidArgumentError("nothing to render: no sequence");
   }
   PanelComposer out;
+  // Panels in one coordinate space share one scale, so that body sizes
+  // compare across them (e.g. a translation in the target's proportions
+  // next to the source); each panel stays centred on its own motion.
+  double shared_span = 0;
+  bool one_space = true;
+  for (const auto& s : sequences) {
+    one_space = one_space && s.space == sequences.front().space;
+    shared_span = std::max(shared_span, raster::SkeletonRenderer::DataSpan(s));
+  }
   for (size_t i = 0; i < sequences.size(); ++i) {
     const std::string name =
         i == 0 ? std::string("sequence") : absl::StrCat("panels[", i - 1, "]");
@@ -59,6 +68,10 @@ absl::StatusOr<PanelComposer> PanelComposer::Create(
       return absl::InvalidArgumentError(absl::StrCat(name, ": no frames"));
     }
     raster::SkeletonRenderOptions o = options;
+    if (sequences.size() > 1 && one_space && o.shared_span <= 0 &&
+        !o.keep_image_coordinates) {
+      o.shared_span = shared_span;
+    }
     std::string title = i < titles.size() ? titles[i] : std::string();
     const std::string label = i < labels.size() ? labels[i] : std::string();
     // The title band covers the renderer's corner label, so a panel with a
