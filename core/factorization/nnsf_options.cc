@@ -41,6 +41,12 @@ bool NnsfOptions::IsValid(std::string* error) const {
                                     initial_step));
   if (!std::isfinite(step_growth) || step_growth < 1)
     return Fail(error, absl::StrCat("NnsfOptions.step_growth must be >= 1, got ", step_growth));
+  if (!std::isfinite(step_cap_fraction) || step_cap_fraction < 0 || step_cap_fraction >= 1)
+    return Fail(error, absl::StrCat("NnsfOptions.step_cap_fraction must be in [0, 1), got ",
+                                    step_cap_fraction));
+  if (!std::isfinite(step_cap_relax) || step_cap_relax < 1)
+    return Fail(error,
+                absl::StrCat("NnsfOptions.step_cap_relax must be >= 1, got ", step_cap_relax));
   if (max_step_halvings < 0)
     return Fail(error, absl::StrCat("NnsfOptions.max_step_halvings must be >= 0, got ", max_step_halvings));
   if (!std::isfinite(ridge) || ridge <= 0)

@@ -23,7 +23,7 @@ namespace toonstyle::nnsf {
 
 // How the projected-gradient step xi of Algorithm 1 line 1 is chosen.
 enum class StepRule {
-  kAdaptive,   // Hoyer 2002: grow by step_growth after a decrease, halve and retry after an increase
+  kAdaptive,   // Hoyer 2002: grow by step_growth after a decrease (capped, see step_cap_fraction), halve and retry after an increase
   kLipschitz,  // xi = 1 / ||V V^T||_2 each iteration (still halved and retried on an increase)
 };
 
@@ -57,6 +57,11 @@ struct NnsfOptions {
   double initial_step = 0.0;
   // Factor the adaptive step grows by after an accepted step.
   double step_growth = 1.2;
+  // Adaptive rule: once a step raised C, growth stops at this fraction of the
+  // last such step (each rejection costs a whole extra pass over X); 0 = plain Hoyer.
+  double step_cap_fraction = 0.8;
+  // ...and that cap rises by this factor per first-try accept, so xi can follow a flatter C.
+  double step_cap_relax = 1.01;
   // At most this many halvings per iteration before U is left unchanged.
   int max_step_halvings = 40;
   // Seed of every random draw (initialization), so runs are reproducible.

@@ -94,6 +94,7 @@ Summary RunAlgorithm1(const PackedMatrix& x, const NnsfOptions& o, const RunSpec
   Terms c = Objective(x, current, *v, vvt, o.alpha);
   summary.initial_objective = summary.final_objective = c.total();
   double xi = o.initial_step > 0 ? o.initial_step : 1.0 / SpectralNorm(vvt);
+  double xi_rejected = 0;  // adaptive rule: the last step that raised C (0 = none yet)
   summary.termination = TerminationType::kMaxIterations;
   summary.message = absl::StrCat("reached max_iter = ", spec.max_iter);
   for (int it = 1; it <= spec.max_iter; ++it) {
@@ -103,6 +104,7 @@ Summary RunAlgorithm1(const PackedMatrix& x, const NnsfOptions& o, const RunSpec
     double accepted = 0;
     int halvings = 0;
     Terms cu = c;
+    double rejected = 0;  // the smallest step tried that raised C
     for (; halvings <= o.max_step_halvings; ++halvings) {
       pass(*u, xi, &trial);
       const Terms t = Objective(x, trial, *v, vvt, o.alpha);
@@ -111,14 +113,25 @@ Summary RunAlgorithm1(const PackedMatrix& x, const NnsfOptions& o, const RunSpec
         cu = t;
         break;
       }
+      rejected = xi;
       xi *= 0.5;
     }
+    if (accepted > 0 && rejected > 0) xi_rejected = rejected;  // not after a total failure
     if (accepted > 0) {
       std::swap(*u, u_new);
       std::swap(current, trial);
     }  // else U stays; `current` still holds U^T X, U^T U, which V does not change
-    if (accepted > 0 && halvings == 0)
-      xi *= o.step_growth;  // accepted at the first try: grow (Hoyer)
+    if (accepted > 0 && halvings == 0) {
+      double next = xi * o.step_growth;  // accepted at the first try: grow (Hoyer)
+      // ...but not back up to a step that just failed: on the bench data the
+      // plain rule is rejected every ~4th iteration, a whole extra pass each.
+      // The cap creeps up so that xi is not held down for good as V changes.
+      if (xi_rejected > 0 && o.step_cap_fraction > 0) {
+        xi_rejected *= o.step_cap_relax;
+        next = std::min(next, std::max(xi, o.step_cap_fraction * xi_rejected));
+      }
+      xi = next;
+    }
     if (!(accepted > 0)) xi = xi0;  // no step helped; line 4 may still make progress
     Terms next = cu;
     if (spec.update_v) {

@@ -171,6 +171,37 @@ TEST(RowPass, SelectedKernelMatchesGenericOnOnePass) {
   }
 }
 
+// The capped growth of the adaptive rule exists to save the extra passes of
+// rejected steps; it must do so without giving up monotonicity or progress.
+TEST(SparseCode, CappedStepGrowthRejectsFewerStepsThanPlainHoyer) {
+  std::mt19937_64 rng(9);
+  const auto p = MakePlanted(4000, 16, 34, 12);
+  const Eigen::MatrixXd x = p.X + Uniform(4000, 34, &rng, 0, 0.1);
+  auto run = [&](double cap, int* passes) {
+    NnsfOptions o;
+    o.rank = 16;
+    o.max_iter = 80;
+    o.tol = 0;
+    o.step_cap_fraction = cap;
+    Factors f;
+    absl::StatusOr<Summary> s = SparseCode(x, o, &f);
+    EXPECT_TRUE(s.ok());
+    ExpectMonotone(*s);
+    *passes = 0;
+    for (const IterationRecord& r : s->history) {
+      EXPECT_GE(r.passes, 1);
+      *passes += r.passes;
+    }
+    return s->final_objective;
+  };
+  int capped = 0, plain = 0;
+  const double c_capped = run(NnsfOptions().step_cap_fraction, &capped);
+  const double c_plain = run(0, &plain);
+  EXPECT_GT(plain, 80) << "plain Hoyer should reject some steps here";
+  EXPECT_LT(capped, plain);
+  EXPECT_LT(c_capped, 1.05 * c_plain) << "the cap must not slow the descent much";
+}
+
 TEST(SparseCode, RecoversPlantedLowRankMatrix) {
   const auto p = MakePlanted(300, 4, 12, 11);
   NnsfOptions o;
@@ -319,6 +350,12 @@ TEST(SparseCode, RejectsInvalidInputsWithMessages) {
   bad_o = o;
   bad_o.num_threads = 0;
   EXPECT_THAT(SparseCode(x, bad_o, &f).status().message(), HasSubstr("num_threads"));
+  bad_o = o;
+  bad_o.step_cap_fraction = 1;
+  EXPECT_THAT(SparseCode(x, bad_o, &f).status().message(), HasSubstr("step_cap_fraction"));
+  bad_o = o;
+  bad_o.step_cap_relax = 0.5;
+  EXPECT_THAT(SparseCode(x, bad_o, &f).status().message(), HasSubstr("step_cap_relax"));
   std::string error;
   EXPECT_TRUE(o.IsValid(&error));
 
