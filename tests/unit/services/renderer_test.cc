@@ -58,6 +58,41 @@ TEST(PanelComposer, PanelsSideBySideShorterOneHolds) {
   EXPECT_GT(cv::norm(f2(right), f7(right), cv::NORM_L1), 0.0);
 }
 
+// Rows of a panel that hold anything but the background.
+int InkRows(const cv::Mat& panel) {
+  int rows = 0;
+  for (int r = 0; r < panel.rows; ++r) {
+    for (int c = 0; c < panel.cols; ++c) {
+      const cv::Vec3b px = panel.at<cv::Vec3b>(r, c);
+      if (px[0] < 200 || px[1] < 200 || px[2] < 200) {
+        ++rows;
+        break;
+      }
+    }
+  }
+  return rows;
+}
+
+TEST(PanelComposer, PanelsShareOneScaleSoSizesCompare) {
+  // The same standing figure, the second twice as tall: alone each fills its
+  // frame; side by side the second must be drawn about twice as tall.
+  SkeletonSequence small = Figure(1, 0), big = Figure(1, 0);
+  big.points *= 2.0;
+  raster::SkeletonRenderOptions o;
+  o.width = 160;
+  o.height = 160;
+  auto alone = PanelComposer::Create({small}, o, {}, {});
+  ASSERT_TRUE(alone.ok()) << alone.status();
+  auto both = PanelComposer::Create({small, big}, o, {}, {});
+  ASSERT_TRUE(both.ok()) << both.status();
+  const cv::Mat f = both->ComposeFrame(0);
+  const int h_small = InkRows(f(cv::Rect(0, 0, 160, 160)));
+  const int h_big = InkRows(f(cv::Rect(160, 0, 160, 160)));
+  EXPECT_NEAR(static_cast<double>(h_big) / h_small, 2.0, 0.25)
+      << h_small << " vs " << h_big;
+  EXPECT_GT(InkRows(alone->ComposeFrame(0)), h_small + 20);
+}
+
 TEST(PanelComposer, TitleIsDrawnInTheTopBand) {
   auto plain = PanelComposer::Create({Figure(2, 1)}, SmallOptions(), {}, {});
   auto titled =
