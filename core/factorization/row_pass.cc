@@ -2,6 +2,7 @@
 #include "core/factorization/row_pass.h"
 
 #include <algorithm>
+#include <atomic>
 #include <thread>
 
 namespace toonstyle::nnsf::internal {
@@ -50,10 +51,16 @@ void RunRowPass(const RowPassArgs& args, int num_threads, RowPassResult* out) {
   const int k = args.k, d = args.d;
   const int64_t chunks = std::max<int64_t>(1, (args.n + kChunkRows - 1) / kChunkRows);
   const int64_t per_chunk = static_cast<int64_t>(d) * k + static_cast<int64_t>(k) * k;
-  std::vector<double> partial(static_cast<size_t>(chunks * per_chunk));
+  // Kept across passes: a fresh ~1 MB buffer per pass costs page faults.
+  std::vector<double>& partial = out->scratch;
+  partial.resize(static_cast<size_t>(chunks * per_chunk));  // every element is overwritten
   const ChunkKernelFn fn = force_generic ? generic_kernel::Get() : TheKernel().fn;
-  auto work = [&](int64_t c0, int64_t c1) {
-    for (int64_t c = c0; c < c1; ++c) {
+  // Chunks are handed out one at a time, so a thread that the (shared)
+  // machine holds back does not hold up the pass; which thread runs a chunk
+  // does not change its partial sums, so results stay bit-identical.
+  std::atomic<int64_t> next{0};
+  auto work = [&] {
+    for (int64_t c; (c = next.fetch_add(1, std::memory_order_relaxed)) < chunks;) {
       double* at = partial.data() + c * per_chunk;
       fn(args, c * kChunkRows, std::min(args.n, (c + 1) * kChunkRows), at,
          at + static_cast<int64_t>(d) * k);
@@ -61,13 +68,12 @@ void RunRowPass(const RowPassArgs& args, int num_threads, RowPassResult* out) {
   };
   const int threads = static_cast<int>(std::min<int64_t>(std::max(1, num_threads), chunks));
   if (threads == 1) {
-    work(0, chunks);
+    work();
   } else {
     std::vector<std::thread> pool;
     pool.reserve(threads - 1);
-    for (int t = 1; t < threads; ++t)
-      pool.emplace_back(work, chunks * t / threads, chunks * (t + 1) / threads);
-    work(0, chunks / threads);
+    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
     for (auto& th : pool) th.join();
   }
   // Reduce in chunk order; A comes out transposed from the kernel.

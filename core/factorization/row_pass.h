@@ -11,7 +11,8 @@
 // With `xi` < 0 the pass only evaluates (u_i' = u_i, nothing written).
 //
 // Rows are cut into fixed chunks whose partial A, B are summed in chunk
-// order, so the result is bit-identical for any number of threads.
+// order, so the result is bit-identical for any number of threads (threads
+// take chunks dynamically; that only changes who computes a chunk).
 //
 // Thread-safety: RunRowPass is reentrant; the buffers must not be shared
 // between concurrent calls.
@@ -38,6 +39,7 @@ struct RowPassArgs {
 struct RowPassResult {
   std::vector<double> a;
   std::vector<double> b;
+  std::vector<double> scratch;  // per-chunk partial sums, reused by the next pass
 };
 
 // Processes rows [begin, end) of one chunk; at[d*k] receives (U'^T X)^T,

@@ -166,7 +166,9 @@ TEST(RowPass, SelectedKernelMatchesGenericOnOnePass) {
       for (size_t i = 0; i < sel.b.size(); ++i)
         ASSERT_NEAR(sel.b[i], gen.b[i], 1e-9 * std::abs(gen.b[i]) + 1e-9) << "k " << k << " B " << i;
       EXPECT_LE((out_sel - out_gen).cwiseAbs().maxCoeff(), 1e-12) << "k " << k << " xi " << xi;
-      if (xi > 0) EXPECT_GT((out_sel - u).cwiseAbs().maxCoeff(), 1e-6) << "the step moved no code";
+      if (xi > 0) {
+        EXPECT_GT((out_sel - u).cwiseAbs().maxCoeff(), 1e-6) << "the step moved no code";
+      }
     }
   }
 }
