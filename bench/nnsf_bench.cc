@@ -3,11 +3,17 @@
 //
 // X is synthetic (seeded low-rank non-negative plus uniform noise, entries
 // in about [0, 3]); the shape is what matters for speed. Reports, in one run:
-//   - ms per Algorithm 1 iteration (median after warm-up) for each step rule
-//     and thread count, from the progress-callback timestamps;
-//   - the memory floor: one row-block pass reading every element of X
-//     (X^T 1) on the same threads;
-//   - a naive Eigen implementation of the same iteration.
+//   - a naive Eigen implementation of the same iteration (GEMM products);
+//   - per thread count, the memory floor: one chunked pass reading every
+//     element of X (X^T 1) on the same threads, the fastest of iters x runs;
+//   - the same for the bytes a row pass moves (X and U read, U' written);
+//   - per thread count and step rule, ms per Algorithm 1 iteration (median
+//     after warm-up, from the progress-callback timestamps), its mean (which
+//     includes the extra passes of rejected steps), CPU time, row passes per
+//     iteration and the fastest one-pass iteration; the best of --runs runs,
+//     since on a shared machine other jobs only ever add time;
+//   - a RESULT line: the default configuration (adaptive rule, all threads)
+//     against the floor, the naive baseline and the target (<= 25 ms, <= 2x).
 //
 // Usage: nnsf_bench [--rows N] [--iters N] [--threads T] [--runs R]
 #include <algorithm>
@@ -84,6 +90,41 @@ double StreamOnceMs(const PackedMatrix& x, int threads, int reps) {
   for (const auto& s : sums) check += s.sum();
   std::printf("  (checksum %.6g)\n", check);
   return *std::min_element(times.begin(), times.end());  // best: noise only adds
+}
+
+// The memory traffic of one row pass without its arithmetic: read X and U
+// (n by k), write U' (n by k), in the same chunks and threads. Algorithm 1
+// cannot beat this by more than the write-allocate reads that its
+// streaming stores avoid.
+double StreamPassBytesMs(const PackedMatrix& x, int k, int threads, int reps) {
+  const Eigen::Index n = x.rows(), d = x.cols();
+  using Rows = PackedMatrix::RowMajor;
+  const Rows u = Rows::Constant(n, k, 0.25);
+  Rows u_out(n, k);
+  std::vector<double> times;
+  std::vector<double> sums(threads);
+  for (int r = 0; r < reps; ++r) {
+    const auto t0 = Clock::now();
+    auto work = [&](int t) {
+      Eigen::VectorXd s = Eigen::VectorXd::Zero(d);
+      const Eigen::Index b = n * t / threads, e = n * (t + 1) / threads;
+      for (Eigen::Index i = b; i < e; i += 2048) {
+        const Eigen::Index m = std::min<Eigen::Index>(2048, e - i);
+        s += x.data().middleRows(i, m).colwise().sum().transpose();
+        u_out.middleRows(i, m) = u.middleRows(i, m) * 0.5;
+      }
+      sums[t] = s.sum();
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
+    work(0);
+    for (auto& th : pool) th.join();
+    times.push_back(Ms(t0, Clock::now()));
+  }
+  double check = u_out.sum();
+  for (double s : sums) check += s;
+  std::printf("  (checksum %.6g)\n", check);
+  return *std::min_element(times.begin(), times.end());
 }
 
 // Straightforward Eigen: one GEMM-backed expression per line of Algorithm 1
@@ -209,6 +250,9 @@ int main(int argc, char** argv) {
   for (int t = 1; t <= max_threads; ++t) {
     const double floor_ms = StreamOnceMs(*packed, t, iters * runs);
     std::printf("threads %d: stream X once (floor):    %8.2f ms\n", t, floor_ms);
+    const double bytes_ms = StreamPassBytesMs(*packed, k, t, iters);
+    std::printf("threads %d: read X, U, write U' (no arithmetic): %.2f ms = %.2fx floor\n", t,
+                bytes_ms, bytes_ms / floor_ms);
     for (StepRule rule : {StepRule::kAdaptive, StepRule::kLipschitz}) {
       const Timing tm = BestOf(*packed, k, t, rule, warmup, iters, runs);
       std::printf(
