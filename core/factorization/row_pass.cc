@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <string_view>
 #include <thread>
 
 namespace toonstyle::nnsf::internal {
@@ -40,12 +41,38 @@ const Kernel& TheKernel() {
 }
 
 bool force_generic = false;
+const Kernel* forced = nullptr;  // tests only: ForceKernelForTesting
 
 }  // namespace
 
-const char* RowPassKernelName() { return force_generic ? "generic" : TheKernel().name; }
+const char* RowPassKernelName() {
+  return force_generic ? "generic" : forced != nullptr ? forced->name : TheKernel().name;
+}
 
 void ForceGenericKernelForTesting(bool force) { force_generic = force; }
+
+bool ForceKernelForTesting(std::string_view name) {
+  static const Kernel kGeneric{generic_kernel::Get(), "generic"};
+  static const Kernel kAvx2{avx2_kernel::Get(), "avx2+fma"};
+  static const Kernel kAvx512{avx512_kernel::Get(), "avx512f"};
+  forced = nullptr;
+  if (name.empty()) return true;
+  const Kernel* k = name == kGeneric.name ? &kGeneric
+                    : name == kAvx2.name  ? &kAvx2
+                    : name == kAvx512.name ? &kAvx512
+                                           : nullptr;
+  if (k == nullptr) return false;
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+  __builtin_cpu_init();
+  if (k == &kAvx2 && !(__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")))
+    return false;
+  if (k == &kAvx512 && !__builtin_cpu_supports("avx512f")) return false;
+#else
+  if (k != &kGeneric) return false;
+#endif
+  forced = k;
+  return true;
+}
 
 void RunRowPass(const RowPassArgs& args, int num_threads, RowPassResult* out) {
   const int k = args.k, d = args.d;
@@ -54,7 +81,9 @@ void RunRowPass(const RowPassArgs& args, int num_threads, RowPassResult* out) {
   // Kept across passes: a fresh ~1 MB buffer per pass costs page faults.
   std::vector<double>& partial = out->scratch;
   partial.resize(static_cast<size_t>(chunks * per_chunk));  // every element is overwritten
-  const ChunkKernelFn fn = force_generic ? generic_kernel::Get() : TheKernel().fn;
+  const ChunkKernelFn fn = force_generic       ? generic_kernel::Get()
+                           : forced != nullptr ? forced->fn
+                                               : TheKernel().fn;
   // Chunks are handed out one at a time, so a thread that the (shared)
   // machine holds back does not hold up the pass; which thread runs a chunk
   // does not change its partial sums, so results stay bit-identical.

@@ -19,6 +19,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string_view>
 #include <vector>
 
 namespace toonstyle::nnsf::internal {
@@ -58,5 +59,10 @@ const char* RowPassKernelName();
 // Tests only: makes RunRowPass use the generic kernel (true) or the one
 // selected for this CPU (false). Not synchronized with running passes.
 void ForceGenericKernelForTesting(bool force);
+
+// Tests only: makes RunRowPass use the named kernel ("generic", "avx2+fma",
+// "avx512f"; "" = the selected one again). False, and no change, if the name
+// is unknown or this CPU cannot run it. ForceGenericKernelForTesting wins.
+bool ForceKernelForTesting(std::string_view name);
 
 }  // namespace toonstyle::nnsf::internal

@@ -128,10 +128,10 @@ TEST(SparseCode, GenericKernelAgreesWithSelectedKernel) {
   }
 }
 
-// One pass of the kernel selected for this CPU (blocked AVX-512, AVX2 or
-// generic) against the generic one, on a chunk plus a 5-row tail, in both
-// modes (step, and evaluate only).
-TEST(RowPass, SelectedKernelMatchesGenericOnOnePass) {
+// One pass of every kernel this CPU can run (blocked AVX-512, AVX2, and the
+// selected one) against the generic one, on a chunk plus a 5-row tail, in
+// both modes (step, and evaluate only).
+TEST(RowPass, EveryKernelMatchesGenericOnOnePass) {
   std::mt19937_64 rng(8);
   const int n = 2053, d = 34;
   const Eigen::MatrixXd xc = Uniform(n, d, &rng, 0, 3);
@@ -152,22 +152,29 @@ TEST(RowPass, SelectedKernelMatchesGenericOnOnePass) {
       args.d = d;
       args.k = k;
       args.xi = xi;
-      PackedMatrix::RowMajor out_sel = u, out_gen = u;
-      internal::RowPassResult sel, gen;
-      args.u_out = out_sel.data();
-      internal::RunRowPass(args, 2, &sel);
+      PackedMatrix::RowMajor out_gen = u;
+      internal::RowPassResult gen;
       internal::ForceGenericKernelForTesting(true);
       args.u_out = out_gen.data();
       internal::RunRowPass(args, 1, &gen);
       internal::ForceGenericKernelForTesting(false);
-      ASSERT_EQ(sel.a.size(), gen.a.size());
-      for (size_t i = 0; i < sel.a.size(); ++i)
-        ASSERT_NEAR(sel.a[i], gen.a[i], 1e-9 * std::abs(gen.a[i]) + 1e-9) << "k " << k << " A " << i;
-      for (size_t i = 0; i < sel.b.size(); ++i)
-        ASSERT_NEAR(sel.b[i], gen.b[i], 1e-9 * std::abs(gen.b[i]) + 1e-9) << "k " << k << " B " << i;
-      EXPECT_LE((out_sel - out_gen).cwiseAbs().maxCoeff(), 1e-12) << "k " << k << " xi " << xi;
-      if (xi > 0) {
-        EXPECT_GT((out_sel - u).cwiseAbs().maxCoeff(), 1e-6) << "the step moved no code";
+      for (const char* name : {"", "avx2+fma", "avx512f"}) {
+        if (!internal::ForceKernelForTesting(name)) continue;  // not on this CPU
+        PackedMatrix::RowMajor out_sel = u;
+        internal::RowPassResult sel;
+        args.u_out = out_sel.data();
+        internal::RunRowPass(args, 2, &sel);
+        ASSERT_TRUE(internal::ForceKernelForTesting(""));
+        SCOPED_TRACE(std::string("kernel ") + (*name ? name : "selected"));
+        ASSERT_EQ(sel.a.size(), gen.a.size());
+        for (size_t i = 0; i < sel.a.size(); ++i)
+          ASSERT_NEAR(sel.a[i], gen.a[i], 1e-9 * std::abs(gen.a[i]) + 1e-9) << "k " << k << " A " << i;
+        for (size_t i = 0; i < sel.b.size(); ++i)
+          ASSERT_NEAR(sel.b[i], gen.b[i], 1e-9 * std::abs(gen.b[i]) + 1e-9) << "k " << k << " B " << i;
+        EXPECT_LE((out_sel - out_gen).cwiseAbs().maxCoeff(), 1e-12) << "k " << k << " xi " << xi;
+        if (xi > 0) {
+          EXPECT_GT((out_sel - u).cwiseAbs().maxCoeff(), 1e-6) << "the step moved no code";
+        }
       }
     }
   }
