@@ -50,6 +50,16 @@ class KnnClassifier {
   int Predict(const Eigen::RowVectorXd& query) const;
   // Labels of #queries by dim queries; all kInvalidLabel on a size mismatch.
   std::vector<int> Predict(const Eigen::MatrixXd& queries) const;
+  // Eigen expressions (x.row(i), a Constant, ...) convert to both of the
+  // above; pick by shape at compile time: one row -> int, else all rows.
+  template <typename Derived>
+  auto Predict(const Eigen::MatrixBase<Derived>& queries) const {
+    if constexpr (Derived::RowsAtCompileTime == 1) {
+      return Predict(Eigen::RowVectorXd(queries));
+    } else {
+      return Predict(Eigen::MatrixXd(queries));
+    }
+  }
 
   int k() const { return k_; }
   int dim() const { return static_cast<int>(train_.cols()); }

@@ -1,0 +1,3 @@
+toonstyle_add_test(toonstyle_eval_test
+  SOURCES dtw_test.cc knn_test.cc clip_features_test.cc
+  DEPS toonstyle::eval)
