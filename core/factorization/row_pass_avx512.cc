@@ -18,7 +18,9 @@
 #include <algorithm>
 #include <cstdint>
 
+#if defined(__AVX512F__)  // CMakeLists.txt adds -mavx512f on x86-64 only
 #include <immintrin.h>
+#endif
 
 namespace toonstyle::nnsf::internal {
 namespace avx512_kernel {
@@ -27,6 +29,7 @@ constexpr int kMaxRankForKernel = 4 * 256;
 constexpr int kMaxD = 256;  // widest X the blocked kernel takes (its tail buffer is on the stack)
 #include "core/factorization/row_pass_kernel.inc"
 
+#if defined(__AVX512F__)
 typedef double V8 __attribute__((vector_size(64)));
 
 inline V8 Load8(const double* p) {
@@ -204,5 +207,11 @@ void ChunkKernelAvx512(const RowPassArgs& a, int64_t begin, int64_t end, double*
 
 }  // namespace
 ChunkKernelFn Get() { return &ChunkKernelAvx512; }
+#else
+}  // namespace
+// Not compiled for AVX-512 (another architecture): never selected at run
+// time, but keep the symbol valid.
+ChunkKernelFn Get() { return &ChunkKernel; }
+#endif
 }  // namespace avx512_kernel
 }  // namespace toonstyle::nnsf::internal
