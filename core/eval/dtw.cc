@@ -113,19 +113,27 @@ absl::StatusOr<DtwResult> Dtw(const Eigen::MatrixXd& a,
     }
   }
 
+  if (!std::isfinite(d(n - 1, m - 1))) {  // BandRows guarantees a path
+    return absl::InternalError(absl::StrFormat(
+        "DTW: no warping path within band %d for %d x %d frames",
+        options.band, n, m));
+  }
   DtwResult result;
   result.total_cost = d(n - 1, m - 1);
   int i = n - 1, j = m - 1;
   result.path.emplace_back(i, j);
   while (i > 0 || j > 0) {
-    // Preference on ties: diagonal, then a step back in a, then in b.
+    // Candidates in order of preference on ties: diagonal, a step back in a,
+    // a step back in b. The first existing one is the fallback, so every
+    // iteration moves towards (0, 0).
+    const std::pair<int, int> steps[3] = {{i - 1, j - 1}, {i - 1, j},
+                                          {i, j - 1}};
+    int bi = -1, bj = -1;
     double best = kInf;
-    int bi = i, bj = j;
-    if (i > 0 && j > 0 && d(i - 1, j - 1) < best) {
-      best = d(i - 1, j - 1), bi = i - 1, bj = j - 1;
+    for (const auto& [si, sj] : steps) {
+      if (si < 0 || sj < 0) continue;
+      if (bi < 0 || d(si, sj) < best) best = d(si, sj), bi = si, bj = sj;
     }
-    if (i > 0 && d(i - 1, j) < best) best = d(i - 1, j), bi = i - 1, bj = j;
-    if (j > 0 && d(i, j - 1) < best) best = d(i, j - 1), bi = i, bj = j - 1;
     i = bi, j = bj;
     result.path.emplace_back(i, j);
   }

@@ -139,8 +139,8 @@ TEST(Dtw, ZeroBandStillFindsPathForUnequalLengths) {
 }
 
 TEST(Dtw, SeededPropertiesHold) {
-  // Symmetric in its arguments, never above the diagonal-ish band-0 path,
-  // and the reported cost is the cost of the reported path.
+  // Symmetric in its arguments, never above a banded path (every band admits
+  // one), and the reported cost is the cost of the reported path.
   for (uint32_t seed = 0; seed < 200; ++seed) {
     const int n = 1 + static_cast<int>(seed % 13);
     const int m = 1 + static_cast<int>((seed * 7) % 17);
@@ -148,9 +148,11 @@ TEST(Dtw, SeededPropertiesHold) {
     const Eigen::MatrixXd b = RandomClip(m, 2 * seed + 1, 6);
     absl::StatusOr<DtwResult> ab = Dtw(a, b);
     absl::StatusOr<DtwResult> ba = Dtw(b, a);
-    absl::StatusOr<DtwResult> banded = Dtw(a, b, {.band = 0});
+    absl::StatusOr<DtwResult> banded =
+        Dtw(a, b, {.band = static_cast<int>(seed % 4)});
     ASSERT_TRUE(ab.ok() && ba.ok() && banded.ok());
     ASSERT_TRUE(IsValidPath(ab->path, n, m));
+    ASSERT_TRUE(IsValidPath(banded->path, n, m));
     EXPECT_NEAR(ab->total_cost, ba->total_cost, 1e-9);
     EXPECT_LE(ab->total_cost, banded->total_cost + 1e-9);
     absl::StatusOr<double> mean = MeanJointError(a, b, ab->path);
