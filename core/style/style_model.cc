@@ -215,6 +215,8 @@ nlohmann::json OptionsToJson(const nnsf::NnsfOptions& o) {
           {"initial_step", o.initial_step},
           {"step_growth", o.step_growth},
           {"max_step_halvings", o.max_step_halvings},
+          {"step_cap_fraction", o.step_cap_fraction},
+          {"step_cap_relax", o.step_cap_relax},
           {"seed", o.seed},
           {"init", o.init == nnsf::InitMethod::kRandom ? "random" : "nndsvd"},
           {"ridge", o.ridge},
@@ -241,6 +243,9 @@ absl::StatusOr<nnsf::NnsfOptions> OptionsFromJson(const nlohmann::json& j) {
     o.initial_step = j.at("initial_step").get<double>();
     o.step_growth = j.at("step_growth").get<double>();
     o.max_step_halvings = j.at("max_step_halvings").get<int>();
+    // Added after format_version 1 shipped: older models lack them.
+    o.step_cap_fraction = j.value("step_cap_fraction", o.step_cap_fraction);
+    o.step_cap_relax = j.value("step_cap_relax", o.step_cap_relax);
     o.seed = j.at("seed").get<uint64_t>();
     const std::string init = j.at("init").get<std::string>();
     o.init = init == "nndsvd" ? nnsf::InitMethod::kNndsvd : nnsf::InitMethod::kRandom;
