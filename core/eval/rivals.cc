@@ -322,8 +322,9 @@ class BilinearMethod final : public RivalBase {
 
  private:
   static constexpr double kRidge = 1e-6;  // relative to the factor's scale
-  static constexpr int kMaxSweeps = 500;
-  static constexpr double kTolerance = 1e-12;  // relative objective decrease
+  static constexpr int kMaxSweeps = 300;
+  // Stop when a sweep lowers the objective by less than this fraction.
+  static constexpr double kTolerance = 1e-7;
 
   // Column-major T by 34 samples as one vector of length 34 T.
   Eigen::VectorXd Vectorize(const Eigen::MatrixXd& frames) const {
@@ -407,40 +408,60 @@ class BilinearMethod final : public RivalBase {
     for (int si = 0; si < ns; ++si) {
       a[si] = a_all.middleRows(static_cast<Eigen::Index>(si) * d, d);
     }
+    // Observed cells of each style side by side (d by #contents seen), so
+    // both half-steps are a few matrix products per style.
+    std::vector<Eigen::MatrixXd> ys(ns);
+    std::vector<std::vector<int>> seen(ns);
+    double y_norm2 = 0;
+    for (int si = 0; si < ns; ++si) {
+      for (int ci = 0; ci < nc; ++ci) {
+        if (y[styles[si]][contents[ci]].size() > 0) seen[si].push_back(ci);
+      }
+      ys[si].resize(d, static_cast<Eigen::Index>(seen[si].size()));
+      for (size_t k = 0; k < seen[si].size(); ++k) {
+        ys[si].col(k) = y[styles[si]][contents[seen[si][k]]];
+      }
+      y_norm2 += ys[si].squaredNorm();
+    }
     const Eigen::MatrixXd eye = Eigen::MatrixXd::Identity(j_, j_);
-    double previous = -1;
-    for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
-      // A step: per style, ridge least squares over its observed contents.
+    double previous = -1, objective = 0;
+    int sweep = 0;
+    for (; sweep < kMaxSweeps; ++sweep) {
+      // A step (ridge least squares per style over its contents):
+      // A_s = Y_s B_s^T (B_s B_s^T + lambda I)^-1.
       const double ridge_a = RidgeFor(b);
       for (int si = 0; si < ns; ++si) {
-        Eigen::MatrixXd bb = ridge_a * eye, yb = Eigen::MatrixXd::Zero(d, j_);
-        for (int ci = 0; ci < nc; ++ci) {
-          const Eigen::VectorXd& cell = y[styles[si]][contents[ci]];
-          if (cell.size() == 0) continue;
-          bb += b.col(ci) * b.col(ci).transpose();
-          yb += cell * b.col(ci).transpose();
+        Eigen::MatrixXd bs(j_, ys[si].cols());
+        for (size_t k = 0; k < seen[si].size(); ++k) {
+          bs.col(k) = b.col(seen[si][k]);
         }
-        a[si] = bb.ldlt().solve(yb.transpose()).transpose();
+        const Eigen::MatrixXd bb = bs * bs.transpose() + ridge_a * eye;
+        a[si] = bb.ldlt().solve(bs * ys[si].transpose()).transpose();
       }
-      // b step: per content, over the styles that show it.
+      // b step per content over the styles that show it:
+      // (sum_s A_s^T A_s + lambda I) b_c = sum_s A_s^T y_sc.
       double ridge_b = 0;
-      for (const Eigen::MatrixXd& as : a) ridge_b += RidgeFor(as) / ns;
-      double objective = 0;
-      for (int ci = 0; ci < nc; ++ci) {
-        Eigen::MatrixXd aa = ridge_b * eye;
-        Eigen::VectorXd ay = Eigen::VectorXd::Zero(j_);
-        for (int si = 0; si < ns; ++si) {
-          const Eigen::VectorXd& cell = y[styles[si]][contents[ci]];
-          if (cell.size() == 0) continue;
-          aa += a[si].transpose() * a[si];
-          ay += a[si].transpose() * cell;
+      std::vector<Eigen::MatrixXd> ata(ns), aty(ns);
+      for (int si = 0; si < ns; ++si) {
+        ridge_b += RidgeFor(a[si]) / ns;
+        ata[si] = a[si].transpose() * a[si];
+        aty[si] = a[si].transpose() * ys[si];
+      }
+      std::vector<Eigen::MatrixXd> lhs(nc, ridge_b * eye);
+      Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(j_, nc);
+      for (int si = 0; si < ns; ++si) {
+        for (size_t k = 0; k < seen[si].size(); ++k) {
+          lhs[seen[si][k]] += ata[si];
+          rhs.col(seen[si][k]) += aty[si].col(k);
         }
-        b.col(ci) = aa.ldlt().solve(ay);
-        for (int si = 0; si < ns; ++si) {
-          const Eigen::VectorXd& cell = y[styles[si]][contents[ci]];
-          if (cell.size() > 0) {
-            objective += (cell - a[si] * b.col(ci)).squaredNorm();
-          }
+      }
+      for (int ci = 0; ci < nc; ++ci) b.col(ci) = lhs[ci].ldlt().solve(rhs.col(ci));
+      // |Y - A B|^2 over observed cells from the normal-equation pieces.
+      objective = y_norm2;
+      for (int si = 0; si < ns; ++si) {
+        for (size_t k = 0; k < seen[si].size(); ++k) {
+          const auto bc = b.col(seen[si][k]);
+          objective += bc.dot(ata[si] * bc) - 2 * bc.dot(aty[si].col(k));
         }
       }
       if (previous >= 0 && previous - objective <= kTolerance * previous) {
@@ -448,6 +469,10 @@ class BilinearMethod final : public RivalBase {
       }
       previous = objective;
     }
+    notes_.push_back(absl::StrFormat(
+        "bilinear: %d ALS sweeps, relative residual %.3g of the training "
+        "cells",
+        sweep, std::sqrt(std::max(objective, 0.0) / std::max(y_norm2, 1e-300))));
     a_.assign(num_styles, Eigen::MatrixXd());
     for (int si = 0; si < ns; ++si) a_[styles[si]] = std::move(a[si]);
   }

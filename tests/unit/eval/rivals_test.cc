@@ -197,8 +197,9 @@ TEST(Rivals, BilinearFillsHeldOutCellAndBeatsMeanOffset) {
 TEST(Rivals, BilinearKeepsSourceFrameCountAndNotesDimCap) {
   auto bilinear = MakeBilinear(/*dim=*/8, kT);
   ASSERT_TRUE(bilinear->Train(BilinearTraining(), kStyles, kContents).ok());
-  ASSERT_EQ(bilinear->notes().size(), 1u);
+  ASSERT_EQ(bilinear->notes().size(), 2u);
   EXPECT_THAT(bilinear->notes()[0], HasSubstr("capped at 5"));
+  EXPECT_THAT(bilinear->notes()[1], HasSubstr("ALS sweeps"));
   absl::StatusOr<Eigen::MatrixXd> out =
       bilinear->Translate(Clip(SmoothClip(21, 5), 1, 0), 3);
   ASSERT_TRUE(out.ok()) << out.status();
