@@ -4,5 +4,6 @@ toonstyle_add_test(toonstyle_io_test
     bvh_import_test.cc
     keypoints_test.cc
     char_cfg_test.cc
+    rig_clip_test.cc
   DEPS
     toonstyle::io)

@@ -10,11 +10,11 @@
 #include <fstream>
 #include <limits>
 
-#include <nlohmann/json.hpp>
 
 #include "core/raster/skeleton_renderer.h"
 #include "core/raster/video.h"
 #include "core/sample/motion_generator.h"
+#include "core/io/rig_clip.h"
 #include "tests/support/shared_data.h"
 
 namespace toonstyle::raster {
@@ -22,35 +22,12 @@ namespace {
 
 constexpr int kColorTolerance = 3;
 
-// bones.json + keypoints17_map.json -> a kImage sequence; a key point whose
-// bone is null or absent in a frame is missing (NaN).
-SkeletonSequence LoadSpineboy(const std::string& bones_path,
-                              const std::string& map_path,
-                              const std::string& clip) {
-  const nlohmann::json bones = nlohmann::json::parse(std::ifstream(bones_path));
-  const nlohmann::json map = nlohmann::json::parse(std::ifstream(map_path));
-  const nlohmann::json& names = map.at(clip);
-  SkeletonSequence s;
-  s.character = "spineboy";
-  s.space = CoordinateSpace::kImage;
-  s.unit = "px";
-  s.image_width = s.image_height = 640;
-  s.points.resize(static_cast<int>(bones.size()), kFeatureDim);
-  s.confidence.setOnes(static_cast<int>(bones.size()), kNumJoints);
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  for (int f = 0; f < s.num_frames(); ++f) {
-    for (int j = 0; j < kNumJoints; ++j) {
-      const nlohmann::json& name = names.at(j);
-      if (name.is_string() && bones[f].contains(name.get<std::string>())) {
-        const auto& xy = bones[f].at(name.get<std::string>());
-        s.set(f, j, {xy.at(0).get<double>(), xy.at(1).get<double>()});
-      } else {
-        s.set(f, j, {nan, nan});
-        s.confidence(f, j) = 0;
-      }
-    }
-  }
-  return s;
+// shared/data/clips/spineboy_walk as a kImage sequence (core/io/rig_clip.h).
+SkeletonSequence LoadSpineboy(const std::string& clips_dir) {
+  auto s = io::ReadRigClip(std::filesystem::path(clips_dir) / "spineboy_walk",
+                           std::filesystem::path(clips_dir) / "keypoints17_map.json");
+  EXPECT_TRUE(s.ok()) << s.status();
+  return s.ok() ? *s : SkeletonSequence();
 }
 
 void MaybeWritePreview(const cv::Mat& img, const std::string& name) {
@@ -71,11 +48,8 @@ bool IsBackground(const cv::Vec3b& px, const cv::Scalar& bg) {
 }
 
 TEST(SpineboyRender, MappedRigFrameDrawsAnUprightFigure) {
-  const std::string bones =
-      TOONSTYLE_SHARED_FILE("data/clips/spineboy_walk/bones.json");
-  const std::string map =
-      TOONSTYLE_SHARED_FILE("data/clips/keypoints17_map.json");
-  const SkeletonSequence s = LoadSpineboy(bones, map, "spineboy_walk");
+  const std::string clips = TOONSTYLE_SHARED_FILE("data/clips");
+  const SkeletonSequence s = LoadSpineboy(clips);
   ASSERT_GT(s.num_frames(), 0);
   SkeletonRenderOptions o;
   o.label = "spineboy_walk frame 0";
@@ -106,11 +80,8 @@ TEST(SpineboyRender, MappedRigFrameDrawsAnUprightFigure) {
 }
 
 TEST(SpineboyRender, KeepImageCoordinatesLinesUpWithTheSourceFrame) {
-  const std::string bones =
-      TOONSTYLE_SHARED_FILE("data/clips/spineboy_walk/bones.json");
-  const std::string map =
-      TOONSTYLE_SHARED_FILE("data/clips/keypoints17_map.json");
-  const SkeletonSequence s = LoadSpineboy(bones, map, "spineboy_walk");
+  const std::string clips = TOONSTYLE_SHARED_FILE("data/clips");
+  const SkeletonSequence s = LoadSpineboy(clips);
   SkeletonRenderOptions o;
   o.width = o.height = 320;  // half the source size
   o.keep_image_coordinates = true;

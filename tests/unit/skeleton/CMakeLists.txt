@@ -6,4 +6,5 @@ toonstyle_add_test(toonstyle_skeleton_test
     feature_map_test.cc
     spineboy_test.cc
   DEPS
-    toonstyle::skeleton)
+    toonstyle::skeleton
+    toonstyle::io)  # the real-data test reads a rig clip (core/io/rig_clip.h)

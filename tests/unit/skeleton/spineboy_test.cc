@@ -6,9 +6,9 @@
 
 #include <cmath>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <string>
 
+#include "core/io/rig_clip.h"
 #include "core/skeleton/sequence_io.h"
 #include "core/skeleton/unify.h"
 #include "tests/support/shared_data.h"
@@ -20,43 +20,15 @@ namespace {
 constexpr double kPixelTol = 1e-9;
 constexpr double kTemplateTol = 1e-9;
 
-nlohmann::json ReadJson(const std::string& path) {
-  std::ifstream in(path);
-  return nlohmann::json::parse(in);
-}
-
-// bones.json: a list of frames, each {bone: [x, y]}; the map's entry for
-// `clip` lists one bone name (or null) per key point in kJointNames order.
-SkeletonSequence LoadClip(const nlohmann::json& bones,
-                          const nlohmann::json& map, const std::string& clip) {
-  SkeletonSequence seq;
-  seq.character = "spineboy";
-  seq.motion_class = clip;
-  seq.space = CoordinateSpace::kImage;
-  seq.unit = "px";
-  seq.image_width = seq.image_height = 640;
-  seq.Resize(static_cast<int>(bones.size()));
-  const nlohmann::json& names = map.at(clip);
-  for (int f = 0; f < seq.num_frames(); ++f) {
-    for (int j = 0; j < kNumJoints; ++j) {
-      if (names[j].is_null()) continue;
-      const auto& p = bones[f].at(names[j].get<std::string>());
-      seq.set(f, j, {p[0].get<double>(), p[1].get<double>()});
-      seq.confidence(f, j) = 1;
-    }
-  }
-  return seq;
-}
-
 class SpineboyWalk : public ::testing::Test {
  protected:
   // Loads the clip; returns false (test skipped/failed) if data is missing.
   void Load() {
-    const std::string bones =
-        TOONSTYLE_SHARED_FILE("data/clips/spineboy_walk/bones.json");
-    const std::string map =
-        TOONSTYLE_SHARED_FILE("data/clips/keypoints17_map.json");
-    seq_ = LoadClip(ReadJson(bones), ReadJson(map), "spineboy_walk");
+    const std::string clips = TOONSTYLE_SHARED_FILE("data/clips");
+    auto seq = io::ReadRigClip(std::filesystem::path(clips) / "spineboy_walk",
+                               std::filesystem::path(clips) / "keypoints17_map.json");
+    ASSERT_TRUE(seq.ok()) << seq.status();
+    seq_ = *seq;
     loaded_ = true;
   }
   bool loaded_ = false;
@@ -108,7 +80,8 @@ TEST_F(SpineboyWalk,
   auto back = u->FromTemplate(*unified);
   ASSERT_TRUE(back.ok()) << back.status();
   EXPECT_EQ(back->space, CoordinateSpace::kImage);
-  EXPECT_EQ(back->image_width, 640);
+  EXPECT_GT(seq_.image_width, 0);
+  EXPECT_EQ(back->image_width, seq_.image_width);
   EXPECT_LT((back->points - seq_.points).cwiseAbs().maxCoeff(), kPixelTol);
 }
 
