@@ -52,6 +52,24 @@ class RivalBase : public TranslationMethod {
                                name() + ": source clip");
   }
 
+  // Every rival trains the same way: options, then the clips, then its own
+  // fit; only a fully successful Train leaves the method usable.
+  absl::Status Train(const std::vector<LabeledClip>& clips, int num_styles,
+                     int num_contents) final {
+    trained_ = false;
+    if (absl::Status s = CheckOptions(); !s.ok()) return s;
+    if (absl::Status s = CheckTraining(clips, num_styles, num_contents); !s.ok()) {
+      return s;
+    }
+    Fit(clips, num_styles, num_contents);
+    SetTrained(num_styles, num_contents);
+    return absl::OkStatus();
+  }
+  virtual absl::Status CheckOptions() const { return absl::OkStatus(); }
+  // Called with validated clips.
+  virtual void Fit(const std::vector<LabeledClip>& clips, int num_styles,
+                   int num_contents) = 0;
+
   void SetTrained(int num_styles, int num_contents) {
     num_styles_ = num_styles;
     num_contents_ = num_contents;
@@ -66,14 +84,7 @@ class RivalBase : public TranslationMethod {
 class CopyMethod final : public RivalBase {
  public:
   std::string name() const override { return "copy"; }
-  absl::Status Train(const std::vector<LabeledClip>& clips, int num_styles,
-                     int num_contents) override {
-    trained_ = false;
-    absl::Status s = CheckTraining(clips, num_styles, num_contents);
-    if (!s.ok()) return s;
-    SetTrained(num_styles, num_contents);
-    return absl::OkStatus();
-  }
+  void Fit(const std::vector<LabeledClip>&, int, int) override {}
   absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,
                                             int target_style) const override {
     absl::Status s = CheckSource(source, target_style);
@@ -128,14 +139,8 @@ absl::StatusOr<Eigen::MatrixXd> ApplyMeanOffset(const StyleMeans& m,
 class MeanOffsetMethod final : public RivalBase {
  public:
   std::string name() const override { return "mean_offset"; }
-  absl::Status Train(const std::vector<LabeledClip>& clips, int num_styles,
-                     int num_contents) override {
-    trained_ = false;
-    absl::Status s = CheckTraining(clips, num_styles, num_contents);
-    if (!s.ok()) return s;
+  void Fit(const std::vector<LabeledClip>& clips, int num_styles, int) override {
     means_ = ComputeStyleMeans(clips, num_styles);
-    SetTrained(num_styles, num_contents);
-    return absl::OkStatus();
   }
   absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,
                                             int target_style) const override {
@@ -160,23 +165,20 @@ class AffineMethod final : public RivalBase {
   explicit AffineMethod(double ridge) : ridge_(ridge) {}
   std::string name() const override { return "affine"; }
 
-  absl::Status Train(const std::vector<LabeledClip>& clips, int num_styles,
-                     int num_contents) override {
-    trained_ = false;
+  absl::Status CheckOptions() const override {
     if (!(ridge_ >= 0) || !std::isfinite(ridge_)) {
       return absl::InvalidArgumentError(
           absl::StrFormat("affine: ridge must be finite and >= 0, got %g",
                           ridge_));
     }
-    absl::Status s = CheckTraining(clips, num_styles, num_contents);
-    if (!s.ok()) return s;
+    return absl::OkStatus();
+  }
+  void Fit(const std::vector<LabeledClip>& clips, int num_styles, int) override {
     clips_ = clips;
     means_ = ComputeStyleMeans(clips, num_styles);
     std::lock_guard<std::mutex> lock(mu_);
     maps_.clear();
     notes_.clear();
-    SetTrained(num_styles, num_contents);
-    return absl::OkStatus();
   }
 
   absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,
@@ -278,21 +280,19 @@ class BilinearMethod final : public RivalBase {
       : dim_(dim), time_samples_(time_samples) {}
   std::string name() const override { return "bilinear"; }
 
-  absl::Status Train(const std::vector<LabeledClip>& clips, int num_styles,
-                     int num_contents) override {
-    trained_ = false;
+  absl::Status CheckOptions() const override {
     if (dim_ < 1 || time_samples_ < 2) {
       return absl::InvalidArgumentError(absl::StrFormat(
           "bilinear: need dim >= 1 and time_samples >= 2, got %d and %d",
           dim_, time_samples_));
     }
-    absl::Status s = CheckTraining(clips, num_styles, num_contents);
-    if (!s.ok()) return s;
+    return absl::OkStatus();
+  }
+  void Fit(const std::vector<LabeledClip>& clips, int num_styles,
+           int num_contents) override {
     notes_.clear();
     FitModel(CellMeans(clips, num_styles, num_contents), num_styles,
              num_contents);
-    SetTrained(num_styles, num_contents);
-    return absl::OkStatus();
   }
 
   absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,
