@@ -168,7 +168,8 @@ int RunDemo(const Endpoints& ep, const ArgList& raw) {
   v1::TrainRequest train;
   train.set_dataset("demo");
   train.set_model(model_name);
-  train.mutable_options()->set_mode("paper");
+  // The server's default mode: the project's best translation (README).
+  train.mutable_options()->set_mode("");
   train.mutable_options()->set_rank(static_cast<int>(*rank));
   if (quick) train.mutable_options()->set_max_iter(60);
   auto job = model.StartTraining(train);

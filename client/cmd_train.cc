@@ -17,6 +17,13 @@ namespace {
 constexpr char kTrainUsage[] =
     "usage: toonstyle train --dataset D --model M [flags]\n"
     "Starts NNSF training (a new version of model M) and follows it.\n"
+    "  --mode M              paper | coupled | proximal | aligned (default: the\n"
+    "                        project's best: aligned with transfer moments)\n"
+    "  --transfer T          codes (paper: U_src V_tgt) | residual | moments |\n"
+    "                        residual_moments\n"
+    "  --timing on|off       warp time by the characters' tempo\n"
+    "  --smooth S            smooth codes over S seconds (Gaussian sigma)\n"
+    "  --gamma G             proximity weight (mode proximal)\n"
     "  --rank K              code dimension k (default: server's, 16)\n"
     "  --alpha A             sparsity weight on V\n"
     "  --beta B              class term weight\n"
@@ -114,7 +121,8 @@ absl::StatusOr<v1::Job> WatchWithProgress(ModelClient& model,
 int RunTrain(const Endpoints& ep, const ArgList& raw) {
   ArgSpec spec;
   spec.value_flags = {"dataset", "model", "rank", "alpha", "beta", "max-iter",
-                      "tol",     "step",  "seed", "init"};
+                      "tol",     "step",  "seed", "init", "mode", "transfer",
+                      "timing",  "smooth", "gamma"};
   spec.bool_flags = {"detach"};
   int code = 0;
   auto args = ParseOrExit("train", raw, spec, kTrainUsage, &code);
@@ -200,7 +208,32 @@ absl::StatusOr<v1::TrainRequest> TrainRequestFromArgs(const Args& args) {
   r.set_dataset(args.GetOr("dataset", ""));
   r.set_model(args.GetOr("model", ""));
   auto* o = r.mutable_options();
-  o->set_mode("paper");
+  // Empty mode = the server's default (the project's best translation).
+  o->set_mode(args.GetOr("mode", ""));
+  const std::string transfer = args.GetOr("transfer", "");
+  if (!transfer.empty() && transfer != "codes" && transfer != "residual" &&
+      transfer != "moments" && transfer != "residual_moments") {
+    return absl::InvalidArgumentError(
+        "--transfer: codes, residual, moments or residual_moments, got '" + transfer + "'");
+  }
+  o->set_transfer(transfer);
+  if (args.Has("timing")) {
+    const std::string t = args.GetOr("timing", "");
+    if (t != "on" && t != "off") {
+      return absl::InvalidArgumentError("--timing: on or off, got '" + t + "'");
+    }
+    o->set_timing(t == "on");
+  }
+  if (args.Has("smooth")) {
+    auto v = args.GetDouble("smooth", 0);
+    if (!v.ok()) return v.status();
+    o->set_smooth_seconds(*v);
+  }
+  if (args.Has("gamma")) {
+    auto v = args.GetDouble("gamma", 0);
+    if (!v.ok()) return v.status();
+    o->set_gamma(*v);
+  }
   auto rank = args.GetInt("rank", 0);
   auto max_iter = args.GetInt("max-iter", 0);
   auto seed = args.GetInt("seed", 0);

@@ -80,7 +80,8 @@ double DominantFrequency(const Eigen::MatrixXd& trajectory, double fps) {
 }
 
 absl::StatusOr<Eigen::VectorXd> ClipDescriptor(const Eigen::MatrixXd& frames,
-                                               double fps) {
+                                               double fps,
+                                               const Eigen::MatrixXd* root) {
   if (frames.cols() != kFeatureDim || frames.rows() == 0) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "ClipDescriptor: clip is %d by %d; expected #frames (>= 1) by %d",
@@ -91,6 +92,14 @@ absl::StatusOr<Eigen::VectorXd> ClipDescriptor(const Eigen::MatrixXd& frames,
         absl::StrFormat("ClipDescriptor: fps is %g; must be positive", fps));
   }
   if (absl::Status s = CheckFinite(frames, "ClipDescriptor"); !s.ok()) return s;
+  if (root != nullptr && root->size() > 0) {
+    if (root->rows() != frames.rows() || root->cols() != 2) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "ClipDescriptor: root is %d by %d; expected %d by 2", root->rows(),
+          root->cols(), frames.rows()));
+    }
+    if (absl::Status s = CheckFinite(*root, "ClipDescriptor root"); !s.ok()) return s;
+  }
 
   const Eigen::Index n = frames.rows();
   Eigen::VectorXd out = Eigen::VectorXd::Zero(kDescriptorDim);
@@ -118,6 +127,11 @@ absl::StatusOr<Eigen::VectorXd> ClipDescriptor(const Eigen::MatrixXd& frames,
         frames.middleCols(2 * j, 2) - frames.middleCols(2 * pelvis, 2);
     out(kDescriptorFrequencyOffset + static_cast<int>(q)) =
         DominantFrequency(relative, fps);
+  }
+  if (root != nullptr && root->size() > 0 && n >= 2) {
+    const Eigen::RowVector2d travel = root->row(n - 1) - root->row(0);
+    out.segment(kDescriptorRootOffset, 2) =
+        (travel * fps / static_cast<double>(n - 1)).transpose();
   }
   return out;
 }

@@ -5,13 +5,16 @@
 //
 // ClipDescriptor turns a #frames by 34 clip in template space (posture rows
 // [x^1, y^1, ..., x^17, y^17], joint order of core/skeleton/joints.h) into a
-// fixed-length vector of kDescriptorDim numbers, in this order:
+// fixed-length vector of kDescriptorDim (91) numbers, in this order:
 //   [0, 34)   mean posture (per coordinate);
 //   [34, 68)  standard deviation of each coordinate over the clip (1/n);
 //   [68, 85)  mean speed of each joint, |p_t - p_{t-1}| * fps, in template
 //             units per second (0 for a single frame);
 //   [85, 89)  dominant frequency in Hz of l_wrist, r_wrist, l_ankle, r_ankle
-//             relative to the pelvis (kFrequencyJoints order).
+//             relative to the pelvis (kFrequencyJoints order);
+//   [89, 91)  mean velocity (x, y) of the root (pelvis) trajectory, in
+//             template units per second: where the body travels (walk vs
+//             walk-back vs side steps); 0 when no root trajectory is given.
 // The frequency is the inverse of the lag of the highest peak of the
 // (biased) autocorrelation of the centred 2-D trajectory, searched from the
 // first zero crossing up to half the clip, refined by a parabola through the
@@ -39,13 +42,16 @@ inline constexpr int kDescriptorMeanOffset = 0;
 inline constexpr int kDescriptorStdOffset = kFeatureDim;
 inline constexpr int kDescriptorSpeedOffset = 2 * kFeatureDim;
 inline constexpr int kDescriptorFrequencyOffset = 2 * kFeatureDim + kNumJoints;
-inline constexpr int kDescriptorDim =
+inline constexpr int kDescriptorRootOffset =
     kDescriptorFrequencyOffset + static_cast<int>(kFrequencyJoints.size());
+inline constexpr int kDescriptorDim = kDescriptorRootOffset + 2;
 
 // Descriptor of one clip (layout above). Errors: not 34 columns, no frames,
 // fps <= 0 or not finite, a non-finite entry (frame and column named).
+// `root` (optional): #frames by 2 pelvis trajectory in template units.
 absl::StatusOr<Eigen::VectorXd> ClipDescriptor(const Eigen::MatrixXd& frames,
-                                               double fps);
+                                               double fps,
+                                               const Eigen::MatrixXd* root = nullptr);
 
 // Dominant frequency in Hz of a #frames by c trajectory (centred, summed
 // over the c columns), as used for the descriptor's last entries.

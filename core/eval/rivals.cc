@@ -10,81 +10,19 @@
 
 #include "absl/strings/str_format.h"
 #include "core/eval/dtw.h"
+#include "core/eval/method_base.h"
 
 namespace toonstyle::eval {
 namespace {
 
-// Shared bookkeeping: label ranges, the trained flag and input checks.
-class RivalBase : public TranslationMethod {
- protected:
-  absl::Status CheckTraining(const std::vector<LabeledClip>& clips,
-                             int num_styles, int num_contents) const {
-    if (num_styles < 1 || num_contents < 1) {
-      return absl::InvalidArgumentError(absl::StrFormat(
-          "%s: need num_styles >= 1 and num_contents >= 1, got %d and %d",
-          name(), num_styles, num_contents));
-    }
-    if (clips.empty()) {
-      return absl::InvalidArgumentError(
-          absl::StrFormat("%s: no training clips", name()));
-    }
-    for (size_t i = 0; i < clips.size(); ++i) {
-      absl::Status s = ValidateLabeledClip(
-          clips[i], num_styles, num_contents,
-          absl::StrFormat("%s: training clip %d", name(), i));
-      if (!s.ok()) return s;
-    }
-    return absl::OkStatus();
-  }
-
-  absl::Status CheckSource(const LabeledClip& source, int target_style) const {
-    if (!trained_) {
-      return absl::FailedPreconditionError(
-          absl::StrFormat("%s: Translate called before a successful Train",
-                          name()));
-    }
-    if (target_style < 0 || target_style >= num_styles_) {
-      return absl::InvalidArgumentError(
-          absl::StrFormat("%s: target style %d out of range [0, %d)", name(),
-                          target_style, num_styles_));
-    }
-    return ValidateLabeledClip(source, num_styles_, num_contents_,
-                               name() + ": source clip");
-  }
-
-  // Every rival trains the same way: options, then the clips, then its own
-  // fit; only a fully successful Train leaves the method usable.
-  absl::Status Train(const std::vector<LabeledClip>& clips, int num_styles,
-                     int num_contents) final {
-    trained_ = false;
-    if (absl::Status s = CheckOptions(); !s.ok()) return s;
-    if (absl::Status s = CheckTraining(clips, num_styles, num_contents); !s.ok()) {
-      return s;
-    }
-    Fit(clips, num_styles, num_contents);
-    SetTrained(num_styles, num_contents);
-    return absl::OkStatus();
-  }
-  virtual absl::Status CheckOptions() const { return absl::OkStatus(); }
-  // Called with validated clips.
-  virtual void Fit(const std::vector<LabeledClip>& clips, int num_styles,
-                   int num_contents) = 0;
-
-  void SetTrained(int num_styles, int num_contents) {
-    num_styles_ = num_styles;
-    num_contents_ = num_contents;
-    trained_ = true;
-  }
-
-  int num_styles_ = 0;
-  int num_contents_ = 0;
-  bool trained_ = false;
-};
+using internal::RivalBase;
 
 class CopyMethod final : public RivalBase {
  public:
   std::string name() const override { return "copy"; }
-  void Fit(const std::vector<LabeledClip>&, int, int) override {}
+  absl::Status Fit(const std::vector<LabeledClip>&, int, int) override {
+    return absl::OkStatus();
+  }
   absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,
                                             int target_style) const override {
     absl::Status s = CheckSource(source, target_style);
@@ -139,8 +77,9 @@ absl::StatusOr<Eigen::MatrixXd> ApplyMeanOffset(const StyleMeans& m,
 class MeanOffsetMethod final : public RivalBase {
  public:
   std::string name() const override { return "mean_offset"; }
-  void Fit(const std::vector<LabeledClip>& clips, int num_styles, int) override {
+  absl::Status Fit(const std::vector<LabeledClip>& clips, int num_styles, int) override {
     means_ = ComputeStyleMeans(clips, num_styles);
+    return absl::OkStatus();
   }
   absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,
                                             int target_style) const override {
@@ -173,12 +112,13 @@ class AffineMethod final : public RivalBase {
     }
     return absl::OkStatus();
   }
-  void Fit(const std::vector<LabeledClip>& clips, int num_styles, int) override {
+  absl::Status Fit(const std::vector<LabeledClip>& clips, int num_styles, int) override {
     clips_ = clips;
     means_ = ComputeStyleMeans(clips, num_styles);
     std::lock_guard<std::mutex> lock(mu_);
     maps_.clear();
     notes_.clear();
+    return absl::OkStatus();
   }
 
   absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,
@@ -288,11 +228,12 @@ class BilinearMethod final : public RivalBase {
     }
     return absl::OkStatus();
   }
-  void Fit(const std::vector<LabeledClip>& clips, int num_styles,
-           int num_contents) override {
+  absl::Status Fit(const std::vector<LabeledClip>& clips, int num_styles,
+                   int num_contents) override {
     notes_.clear();
     FitModel(CellMeans(clips, num_styles, num_contents), num_styles,
              num_contents);
+    return absl::OkStatus();
   }
 
   absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,

@@ -29,6 +29,8 @@
 // at once (the affine method guards its lazily fitted maps with a mutex).
 #pragma once
 
+#include <limits>
+
 #include <memory>
 #include <string>
 #include <vector>
@@ -52,6 +54,11 @@ struct LabeledClip {
   int content = 0;
   // Frames per second (> 0); kept for methods that care about timing.
   double fps = 30;
+  // Optional #frames by 2 root (pelvis) trajectory in template units,
+  // relative to frame 0; empty when unknown. Methods translate the posture
+  // only; the evaluation carries the source's root along (as the model
+  // service does), resampled when a method changes the clip's length.
+  Eigen::MatrixXd root;
 };
 
 class TranslationMethod {
@@ -78,6 +85,20 @@ class TranslationMethod {
   // Human-readable remarks gathered so far (e.g. "affine 3->5: no shared
   // content, used mean offset"), in the order they arose.
   virtual std::vector<std::string> notes() const { return {}; }
+
+  // Reconstruction RMSE of the training frames in template units, for
+  // methods that reconstruct them through a model (NaN otherwise).
+  virtual double training_rmse() const {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+
+  // Per-frame codes (#frames by #components) of a clip of a style the method
+  // was trained on, for the class-separability metric. Methods without
+  // codes return kUnimplemented.
+  virtual absl::StatusOr<Eigen::MatrixXd> Codes(const LabeledClip& clip) const {
+    (void)clip;
+    return absl::UnimplementedError(name() + " has no codes");
+  }
 };
 
 // The source unchanged.

@@ -8,6 +8,7 @@ toonstyle_add_library(factorization
     row_pass_avx2.cc
     row_pass_avx512.cc
     sparse_coding.cc
+    extended.cc
     nnsf.cc
   PUBLIC_DEPS Eigen3::Eigen absl::status absl::statusor
   PRIVATE_DEPS absl::strings absl::str_format Threads::Threads)

@@ -9,6 +9,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "absl/strings/str_cat.h"
+#include "core/factorization/extended.h"
 
 namespace toonstyle::nnsf {
 namespace {
@@ -45,6 +46,69 @@ absl::Status CheckData(const NnsfData& data, const NnsfOptions& o) {
                                                        y(f), " outside [0, ", data.num_classes, ")"));
     }
   }
+  if (o.mode == "aligned") {
+    const Eigen::MatrixXi& a = data.aligned;
+    if (a.rows() == 0)
+      return absl::InvalidArgumentError("mode 'aligned' needs NnsfData.aligned rows (none given)");
+    if (a.cols() != static_cast<Eigen::Index>(data.X.size()))
+      return absl::InvalidArgumentError(absl::StrCat("NnsfData.aligned has ", a.cols(),
+                                                     " columns for ", data.X.size(), " characters"));
+    std::vector<int> used(data.X.size(), 0);
+    for (Eigen::Index r = 0; r < a.rows(); ++r) {
+      int present = 0;
+      for (Eigen::Index c = 0; c < a.cols(); ++c) {
+        const int f = a(r, c);
+        if (f == -1) continue;
+        if (f < 0 || f >= data.X[c].rows())
+          return absl::InvalidArgumentError(absl::StrCat("NnsfData.aligned row ", r, ", character ", c,
+                                                         ": frame ", f, " outside [0, ",
+                                                         data.X[c].rows(), ")"));
+        ++present;
+        ++used[c];
+      }
+      if (present == 0)
+        return absl::InvalidArgumentError(absl::StrCat("NnsfData.aligned row ", r, " has no frame"));
+    }
+    for (size_t c = 0; c < used.size(); ++c) {
+      if (used[c] == 0)
+        return absl::InvalidArgumentError(
+            absl::StrCat("NnsfData.aligned: character ", c, " appears in no row"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CancelledOrOk(const Summary& s, std::string_view stage);
+
+// Mode "aligned": the masked joint factorization of the aligned rows.
+absl::Status TrainAligned(const NnsfData& data, const NnsfOptions& options,
+                          const Factors& pooled, NnsfModel* model, TrainSummary* summary,
+                          const ProgressCallback& cb) {
+  const Eigen::Index C = static_cast<Eigen::Index>(data.X.size());
+  const Eigen::MatrixXi& a = data.aligned;
+  const int k = options.rank;
+  std::vector<Eigen::Index> offset(C + 1, 0);
+  for (Eigen::Index c = 0; c < C; ++c) offset[c + 1] = offset[c] + data.X[c].rows();
+  Eigen::MatrixXd u = Eigen::MatrixXd::Zero(a.rows(), k);
+  for (Eigen::Index r = 0; r < a.rows(); ++r) {
+    for (Eigen::Index c = 0; c < C; ++c) {
+      if (a(r, c) >= 0) u.row(r) += pooled.U.row(offset[c] + a(r, c));
+    }
+  }
+  std::vector<Eigen::MatrixXd> v(C, pooled.V);
+  absl::StatusOr<Summary> s = SparseCodeAligned(data.X, a, options, &u, &v, cb, "aligned");
+  if (!s.ok()) return s.status();
+  if (absl::Status st = CancelledOrOk(*s, "aligned"); !st.ok()) return st;
+  model->U.assign(C, {});
+  model->V.assign(C, {});
+  for (Eigen::Index c = 0; c < C; ++c) {
+    model->V[c] = std::move(v[c]);
+    // Each character's own frames encoded with its V (lines 1-3).
+    absl::StatusOr<Summary> e = EncodeFixedV(data.X[c], model->V[c], options, &model->U[c]);
+    if (!e.ok()) return e.status();
+    summary->per_character.push_back(*std::move(e));
+  }
+  summary->aligned = *std::move(s);
   return absl::OkStatus();
 }
 
@@ -87,21 +151,55 @@ absl::StatusOr<TrainSummary> TrainNnsf(const NnsfData& data, const NnsfOptions& 
   if (absl::Status s = CancelledOrOk(summary.pooled, "pooled"); !s.ok()) return s;
   model->V_pooled = pooled_factors.V;
 
-  // Step 2: Algorithm 1 per character, starting from the pooled solution.
+  // Step 2: per character, starting from the pooled solution (or, in mode
+  // "aligned", all characters at once on the aligned rows).
   model->U.assign(data.X.size(), {});
   model->V.assign(data.X.size(), {});
   Eigen::MatrixXd stacked(n, options.rank);
   double data_terms = 0;
-  for (size_t c = 0, row = 0; c < data.X.size(); ++c) {
+  if (options.mode == "aligned") {
+    if (absl::Status st = TrainAligned(data, options, pooled_factors, model, &summary, cb);
+        !st.ok())
+      return st;
+    for (size_t c = 0, row = 0; c < data.X.size(); ++c) {
+      stacked.middleRows(row, data.X[c].rows()) = model->U[c];
+      data_terms += 0.5 * (data.X[c] - model->U[c] * model->V[c]).squaredNorm() +
+                    options.alpha * model->V[c].sum();
+      row += data.X[c].rows();
+    }
+  }
+  // "coupled" re-solves P, W from each character's own codes as it goes
+  // (extended.h); the final P, W below come from all codes stacked.
+  ExtendedTerms terms;
+  for (size_t c = 0, row = 0; c < data.X.size() && options.mode != "aligned"; ++c) {
     const Eigen::Index rows = data.X[c].rows();
     Factors f{pooled_factors.U.middleRows(row, rows), pooled_factors.V};
     const std::string stage = absl::StrCat("character ", c);
-    absl::StatusOr<PackedMatrix> xc = PackedMatrix::Create(data.X[c], stage);
-    if (!xc.ok()) return xc.status();
-    absl::StatusOr<Summary> s = SparseCode(*xc, options, &f, cb, stage);
+    absl::StatusOr<Summary> s;
+    if (options.mode == "paper") {
+      absl::StatusOr<PackedMatrix> xc = PackedMatrix::Create(data.X[c], stage);
+      if (!xc.ok()) return xc.status();
+      s = SparseCode(*xc, options, &f, cb, stage);
+    } else {
+      terms = ExtendedTerms{};
+      if (options.mode == "coupled") {
+        terms.labels = &data.labels[c];
+        terms.num_classes = data.num_classes;
+        terms.beta = options.beta;
+        terms.class_refresh = options.class_refresh;
+      } else {  // proximal
+        terms.v_prior = &model->V_pooled;
+        terms.gamma = options.gamma;
+      }
+      s = SparseCodeExtended(data.X[c], terms, options, &f, cb, stage);
+    }
     if (!s.ok()) return s.status();
     if (absl::Status st = CancelledOrOk(*s, stage); !st.ok()) return st;
-    data_terms += s->final_objective;
+    // Eq. 5's data terms only: the extended objective also holds the
+    // proximity or the per-character class term, which are not reported here.
+    data_terms += options.mode == "paper"
+                      ? s->final_objective
+                      : 0.5 * (data.X[c] - f.U * f.V).squaredNorm() + options.alpha * f.V.sum();
     summary.per_character.push_back(*std::move(s));
     stacked.middleRows(row, rows) = f.U;
     model->U[c] = std::move(f.U);

@@ -1,10 +1,15 @@
 // NNSF training over several characters, the class term (Eq. 6-8) and style
-// translation (nnsf.md sections 3-5), in `paper` mode:
+// translation (nnsf.md sections 3-5). In `paper` mode:
 //   1. Algorithm 1 on all characters' frames pooled -> V_pooled;
 //   2. every V_c starts from V_pooled (and U_c from its pooled codes), then
 //      Algorithm 1 per character, so component j means the same in all V_c;
 //   3. P (Eq. 6) and W* (Eq. 8) from the stacked codes; beta does not change
 //      U or V ("two independent parts").
+// The other modes (nnsf_options.h) replace step 2: `coupled` and `proximal`
+// run the extended Algorithm 1 (extended.h) per character with the class or
+// the proximity term; `aligned` stacks every row of NnsfData::aligned into
+// one masked matrix [X_1 | ... | X_C] ~ U [V_1 | ... | V_C], so aligned
+// frames share a code, then encodes each character's frames with its V_c.
 // Algorithm 1 itself is in sparse_coding.cc.
 //
 // Thread-safety: the functions are reentrant; concurrent calls must not share
@@ -27,6 +32,11 @@ struct NnsfData {
   std::vector<Eigen::MatrixXd> X;       // per character, #frames_c by d, >= 0
   std::vector<Eigen::VectorXi> labels;  // per character, #frames_c class indices in [0, num_classes)
   int num_classes = 0;                  // r
+  // Mode "aligned" only: #rows by #characters; row i lists, for every
+  // character c, the frame of X[c] aligned in time with the others (same
+  // motion class, e.g. along DTW paths to a pivot clip), or -1 where c has
+  // no such frame. Every row needs >= 1 frame, every character >= 1 row.
+  Eigen::MatrixXi aligned;
 };
 
 struct NnsfModel {
@@ -39,7 +49,8 @@ struct NnsfModel {
 
 struct TrainSummary {
   Summary pooled;
-  std::vector<Summary> per_character;
+  std::vector<Summary> per_character;  // "aligned": each character's encoding
+  Summary aligned;                     // "aligned": the joint factorization
   double objective = 0;   // Eq. 5 total, including beta * class_term
   double class_term = 0;  // ||U~ W^T - Y||_F^2
   double seconds = 0;

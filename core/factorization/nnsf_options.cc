@@ -17,17 +17,24 @@ bool Fail(std::string* error, std::string message) {
 }  // namespace
 
 bool NnsfOptions::IsValid(std::string* error) const {
-  // The seam for the modes beyond the paper (nnsf.md section 5): each new
-  // mode gets a case here and in TrainNnsf.
-  enum class Mode { kPaper, kUnknown };
-  const Mode m = mode == "paper" ? Mode::kPaper : Mode::kUnknown;
-  switch (m) {
-    case Mode::kPaper:
-      break;
-    case Mode::kUnknown:
-      return Fail(error, absl::StrCat("NnsfOptions.mode: unknown mode '", mode,
-                                      "'; only 'paper' is implemented"));
-  }
+  bool known = false;
+  for (const char* m : kModes) known = known || mode == m;
+  if (!known)
+    return Fail(error, absl::StrCat("NnsfOptions.mode: unknown mode '", mode,
+                                    "'; known: paper, coupled, proximal, aligned"));
+  bool known_transfer = false;
+  for (const char* t : kTransfers) known_transfer = known_transfer || transfer == t;
+  if (!known_transfer)
+    return Fail(error, absl::StrCat("NnsfOptions.transfer: unknown transfer '", transfer,
+                                    "'; known: codes, residual, moments, residual_moments"));
+  if (!std::isfinite(gamma) || gamma < 0)
+    return Fail(error, absl::StrCat("NnsfOptions.gamma must be finite and >= 0, got ", gamma));
+  if (!std::isfinite(smooth_seconds) || smooth_seconds < 0 || smooth_seconds > 10)
+    return Fail(error, absl::StrCat("NnsfOptions.smooth_seconds must be in [0, 10], got ", smooth_seconds));
+  if (align_stride < 1)
+    return Fail(error, absl::StrCat("NnsfOptions.align_stride must be >= 1, got ", align_stride));
+  if (class_refresh < 1)
+    return Fail(error, absl::StrCat("NnsfOptions.class_refresh must be >= 1, got ", class_refresh));
   if (rank < 1) return Fail(error, absl::StrCat("NnsfOptions.rank must be >= 1, got ", rank));
   if (!std::isfinite(alpha) || alpha < 0)
     return Fail(error, absl::StrCat("NnsfOptions.alpha must be finite and >= 0, got ", alpha));

@@ -33,9 +33,44 @@ enum class InitMethod {
   kNndsvd,  // non-negative double SVD (Boutsidis & Gallopoulos 2008); beyond the paper
 };
 
+// The mode names NnsfOptions::mode accepts, and the transfer names.
+inline constexpr const char* kModes[] = {"paper", "coupled", "proximal", "aligned"};
+inline constexpr const char* kTransfers[] = {"codes", "residual", "moments", "residual_moments"};
+
 struct NnsfOptions {
-  // Which reading of the paper to run. Only "paper" (nnsf.md sections 2-5).
+  // Which reading to run (nnsf.md sections 2-5, and section 5's options):
+  //   "paper"    pooled init, Algorithm 1 per character, class term after;
+  //   "coupled"  the beta class term enters line 1 (W, P refreshed every
+  //              class_refresh iterations), so class structure shapes U;
+  //   "proximal" line 4 also minimizes gamma/2 ||V_c - V_pooled||^2;
+  //   "aligned"  coupled dictionaries: frames of one motion class aligned in
+  //              time across characters (NnsfData::aligned) share one code,
+  //              all V_c learned jointly on the stacked, masked rows.
+  // kModes lists them; IsValid rejects any other name.
   std::string mode = "paper";
+  // "aligned": use every align_stride-th frame of each pivot clip as a row
+  // (neighbouring frames at 30 fps are nearly equal; 1 = every frame).
+  int align_stride = 2;
+  // Weight of the proximity term ("proximal").
+  double gamma = 1.0;
+  // Iterations between re-solving P and W ("coupled").
+  int class_refresh = 10;
+  // How a translation uses the codes (style_model.h Translate):
+  //   "codes"     X~ = U_src V_tgt (the paper, section 5);
+  //   "residual"  X~ = X_src + U_src (V_tgt - V_src): the source keeps what
+  //               the codes do not explain, only the style difference moves;
+  //   "moments"   per-feature mean and spread moved by the characters'
+  //               offsets (core/style/factor_training.h);
+  //   "residual_moments"  moments plus the mean-free residual delta.
+  std::string transfer = "codes";
+  // Warp time by the tempo model (per character log-duration offsets fitted
+  // on clips of shared motion classes): style lives partly in tempo.
+  bool timing = false;
+  // Translation: codes are smoothed over time with a Gaussian of this
+  // standard deviation in seconds before decoding (0 = off). Encoding is
+  // per frame, so codes jitter where neighbouring postures are ambiguous;
+  // style is slower than that.
+  double smooth_seconds = 0.0;
   // k, the number of code components (rows of V). nnsf.md allows k != d.
   int rank = 16;
   // Sparsity weight on sum(V) (line 4 denominator, Hoyer's lambda). Small

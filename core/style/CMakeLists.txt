@@ -1,5 +1,5 @@
 toonstyle_add_library(style
-  SOURCES style_model.cc translate.cc
-  PUBLIC_DEPS toonstyle::skeleton toonstyle::factorization toonstyle::store
+  SOURCES style_model.cc translate.cc factor_training.cc eval_methods.cc
+  PUBLIC_DEPS toonstyle::skeleton toonstyle::factorization toonstyle::store toonstyle::eval
               Eigen3::Eigen absl::status absl::statusor nlohmann_json::nlohmann_json
-  PRIVATE_DEPS absl::strings)
+  PRIVATE_DEPS absl::strings absl::str_format)

@@ -9,6 +9,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "core/style/factor_training.h"
 
 namespace toonstyle::style {
 namespace {
@@ -109,6 +110,7 @@ absl::StatusOr<StyleModel> TrainStyleModel(
   model.proportions.resize(num_chars);
   model.units.resize(num_chars);
 
+  std::vector<FeatureClip> feature_clips;  // per sequence, character order
   for (int c = 0; c < num_chars; ++c) {
     std::vector<const SkeletonSequence*> mine;
     for (const auto& s : sequences) {
@@ -149,11 +151,13 @@ absl::StatusOr<StyleModel> TrainStyleModel(
                          s->motion_class, "': ", f.status().message()));
       }
       X.middleRows(row, f->rows()) = *f;
+      feature_clips.push_back({*f, c, 0});
       const int cls = static_cast<int>(
           std::lower_bound(model.motion_classes.begin(),
                            model.motion_classes.end(), s->motion_class) -
           model.motion_classes.begin());
       labels.segment(row, f->rows()).setConstant(cls);
+      feature_clips.back().motion_class = cls;
       row += f->rows();
     }
   }
@@ -174,9 +178,13 @@ absl::StatusOr<StyleModel> TrainStyleModel(
     };
   }
   const auto t0 = std::chrono::steady_clock::now();
-  absl::StatusOr<nnsf::TrainSummary> summary =
-      nnsf::TrainNnsf(data, options, &model.factors, cb);
-  if (!summary.ok()) return summary.status();
+  absl::StatusOr<TrainedFactors> trained = TrainFactors(
+      feature_clips, num_chars, data.num_classes, options, cb);
+  if (!trained.ok()) return trained.status();
+  model.factors = std::move(trained->factors);
+  model.tempo = std::move(trained->tempo);
+  model.moments = std::move(trained->moments);
+  const nnsf::TrainSummary* summary = &trained->summary;
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
@@ -198,9 +206,22 @@ absl::StatusOr<StyleModel> TrainStyleModel(
       {"frames", frames},
       {"seconds", seconds},
       {"pooled", HistoryJson(summary->pooled)},
+      {"aligned", HistoryJson(summary->aligned)},
+      {"aligned_rows", trained->aligned_rows},
       {"per_character", per_char},
       {"report", SummaryToText(summary->pooled)}};
   return model;
+}
+
+nnsf::NnsfOptions DefaultTranslationOptions() {
+  nnsf::NnsfOptions o;
+  // Measured on Bandai-1 (README "Style translation"): the style moments
+  // carry the style; the aligned factors give the most class-separable codes.
+  o.mode = "aligned";
+  o.transfer = "moments";
+  o.timing = false;
+  o.smooth_seconds = 0;
+  return o;
 }
 
 nlohmann::json OptionsToJson(const nnsf::NnsfOptions& o) {
@@ -223,7 +244,13 @@ nlohmann::json OptionsToJson(const nnsf::NnsfOptions& o) {
           {"psi", o.psi},
           {"pooled_iter", o.pooled_iter},
           {"encode_iter", o.encode_iter},
-          {"num_threads", o.num_threads}};
+          {"num_threads", o.num_threads},
+          {"gamma", o.gamma},
+          {"class_refresh", o.class_refresh},
+          {"align_stride", o.align_stride},
+          {"transfer", o.transfer},
+          {"timing", o.timing},
+          {"smooth_seconds", o.smooth_seconds}};
 }
 
 absl::StatusOr<nnsf::NnsfOptions> OptionsFromJson(const nlohmann::json& j) {
@@ -254,6 +281,14 @@ absl::StatusOr<nnsf::NnsfOptions> OptionsFromJson(const nlohmann::json& j) {
     o.pooled_iter = j.at("pooled_iter").get<int>();
     o.encode_iter = j.at("encode_iter").get<int>();
     o.num_threads = j.at("num_threads").get<int>();
+    // Beyond-paper fields (added with issue 3): older models lack them and
+    // were trained in paper mode with the paper's translation.
+    o.gamma = j.value("gamma", o.gamma);
+    o.class_refresh = j.value("class_refresh", o.class_refresh);
+    o.align_stride = j.value("align_stride", o.align_stride);
+    o.transfer = j.value("transfer", o.transfer);
+    o.timing = j.value("timing", o.timing);
+    o.smooth_seconds = j.value("smooth_seconds", o.smooth_seconds);
   } catch (const nlohmann::json::exception& e) {
     return absl::DataLossError(absl::StrCat("training_parameters: ", e.what()));
   }
@@ -300,7 +335,10 @@ nlohmann::json ModelMeta(const StyleModel& m) {
             {"V_pooled", "pooled factorization that initialized every V_c (k by 34)"},
             {"W", "class projection, Eq. 8 (r by k)"},
             {"P", "Eq. 6 projector (k by k)"},
-            {"labels", "class index of each row of U (#frames by 1)"}}},
+            {"labels", "class index of each row of U (#frames by 1)"},
+            {"tempo", "log-tempo offset tau of each character (#characters by 1), for timing"},
+            {"moment_mean", "per character offset of per-clip feature means (#characters by 34)"},
+            {"moment_log_std", "per character offset of per-clip log feature spread (#characters by 34)"}}},
           {"training_summary", m.training_summary}};
 }
 
@@ -322,6 +360,13 @@ std::map<std::string, Eigen::MatrixXd> ModelMatrices(const StyleModel& m) {
   out["V_pooled"] = m.factors.V_pooled;
   out["W"] = m.factors.W;
   out["P"] = m.factors.P;
+  Eigen::MatrixXd tempo = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(m.characters.size()), 1);
+  if (m.tempo.size() == tempo.rows()) tempo.col(0) = m.tempo;
+  out["tempo"] = tempo;
+  if (m.moments.mean.rows() == tempo.rows()) {
+    out["moment_mean"] = m.moments.mean;
+    out["moment_log_std"] = m.moments.log_std;
+  }
   return out;
 }
 
@@ -392,6 +437,26 @@ absl::StatusOr<StyleModel> ModelFromVersion(
     m.factors.W = *W;
     m.factors.P = *P;
     m.factors.V_pooled = *Vp;
+    // Models written before the tempo model have no tempo.npy: no timing.
+    const Eigen::MatrixXd* tempo = get("tempo");
+    m.tempo = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(m.characters.size()));
+    if (tempo != nullptr) {
+      if (tempo->rows() != m.tempo.size() || tempo->cols() != 1 || !tempo->allFinite()) {
+        return absl::DataLossError(absl::StrCat(where, ": tempo is not #characters by 1 and finite"));
+      }
+      m.tempo = tempo->col(0);
+    }
+    const Eigen::MatrixXd* mm = get("moment_mean");
+    const Eigen::MatrixXd* ms = get("moment_log_std");
+    if (mm != nullptr && ms != nullptr) {
+      const Eigen::Index C = static_cast<Eigen::Index>(m.characters.size());
+      if (mm->rows() != C || ms->rows() != C || mm->cols() != kFeatureDim ||
+          ms->cols() != kFeatureDim || !mm->allFinite() || !ms->allFinite()) {
+        return absl::DataLossError(absl::StrCat(where, ": moment matrices are not #characters by 34 and finite"));
+      }
+      m.moments.mean = *mm;
+      m.moments.log_std = *ms;
+    }
   } catch (const nlohmann::json::exception& e) {
     return absl::DataLossError(absl::StrCat(where, ": meta.json: ", e.what()));
   }

@@ -14,11 +14,18 @@
 // <root>/<model>/<version>/: meta.json + U.npy (all frames' codes stacked in
 // character order), V_<c>.npy per character (c = index in `characters`,
 // zero-padded to 3 digits), V_pooled.npy, W.npy, P.npy, labels.npy (class
-// index of each frame of U, as float64).
+// index of each frame of U, as float64), tempo.npy (#characters by 1),
+// moment_mean.npy and moment_log_std.npy (#characters by 34).
+//
+// Training and translation follow options.mode / transfer / timing /
+// smooth_seconds (nnsf_options.h, factor_training.h); the project's default
+// is DefaultTranslationOptions(), the paper's reading stays selectable.
 //
 // Thread-safety: StyleModel is a plain value; a const StyleModel may be used
 // by many threads at once (Translate/Encode only read it).
 #pragma once
+
+#include "core/style/factor_training.h"
 
 #include <map>
 #include <string>
@@ -46,6 +53,8 @@ struct StyleModel {
   FeatureMap feature_map;
   nnsf::NnsfModel factors;
   std::vector<Eigen::VectorXi> labels;       // per character, class per frame
+  Eigen::VectorXd tempo;                     // per character log-tempo (timing)
+  StyleMoments moments;                      // per character feature moments
   nlohmann::json training_summary;           // objective history, timings
 
   // Index of a character, or NotFound listing the known ones.
@@ -83,6 +92,7 @@ struct TranslateResult {
   SkeletonSequence template_sequence;  // the same in template space
   double encode_objective = 0;         // final objective of the encoding
   int encode_iterations = 0;
+  double time_scale = 1.0;             // output / source frames (timing)
 };
 
 // Character `source_character`'s clip `source` (its own proportions and
@@ -104,6 +114,11 @@ absl::StatusOr<EncodeResult> Encode(const StyleModel& model,
                                     const SkeletonSequence& sequence,
                                     std::string_view character,
                                     int encode_iter = 0);
+
+// The project's default translation mode (mode, transfer, timing) on top of
+// the NnsfOptions defaults: the best of the evaluation table (README, issue
+// 3). NnsfOptions{} itself stays the paper's reading.
+nnsf::NnsfOptions DefaultTranslationOptions();
 
 // Options <-> JSON (meta.json "training_parameters").
 nlohmann::json OptionsToJson(const nnsf::NnsfOptions& options);

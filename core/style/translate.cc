@@ -5,6 +5,8 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "core/factorization/sparse_coding.h"
+#include "core/eval/rivals.h"
+#include "core/style/factor_training.h"
 #include "core/style/style_model.h"
 
 namespace toonstyle::style {
@@ -20,11 +22,12 @@ double BodySize(const BodyProportion& p) {
 struct Encoded {
   UnifiedSequence unified;
   EncodeResult codes;
+  Eigen::MatrixXd features;  // the source's features
 };
 
 absl::StatusOr<Encoded> EncodeSequence(const StyleModel& model,
                                        const SkeletonSequence& seq, int c,
-                                       int encode_iter) {
+                                       int encode_iter, bool encode = true) {
   if (absl::Status st = ValidateSequence(seq); !st.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("sequence: ", st.message()));
   }
@@ -50,15 +53,18 @@ absl::StatusOr<Encoded> EncodeSequence(const StyleModel& model,
         model.characters[c], "' (is it that character's motion?): ",
         X.status().message()));
   }
-  nnsf::NnsfOptions opts = model.options;
-  if (encode_iter > 0) opts.encode_iter = encode_iter;
   Encoded out;
-  absl::StatusOr<nnsf::Summary> s =
-      nnsf::EncodeFixedV(*X, model.factors.V[c], opts, &out.codes.codes);
-  if (!s.ok()) return s.status();
-  out.codes.objective = s->final_objective;
-  out.codes.iterations = s->iterations;
+  if (encode) {
+    nnsf::NnsfOptions opts = model.options;
+    if (encode_iter > 0) opts.encode_iter = encode_iter;
+    absl::StatusOr<nnsf::Summary> s =
+        nnsf::EncodeFixedV(*X, model.factors.V[c], opts, &out.codes.codes);
+    if (!s.ok()) return s.status();
+    out.codes.objective = s->final_objective;
+    out.codes.iterations = s->iterations;
+  }
   out.unified = std::move(*u);
+  out.features = *std::move(X);
   return out;
 }
 
@@ -89,19 +95,28 @@ absl::StatusOr<TranslateResult> Translate(const StyleModel& model,
   if (!tgt.ok()) return tgt.status();
 
   absl::StatusOr<Encoded> e =
-      EncodeSequence(model, source, *src, options.encode_iter);
+      EncodeSequence(model, source, *src, options.encode_iter, /*encode=*/false);
   if (!e.ok()) return e.status();
 
-  // X~ = U_src V_tgt, then the inverse affine map into template coordinates.
-  const Eigen::MatrixXd features =
-      nnsf::TranslateCodes(e->codes.codes, model.factors.V[*tgt]);
-  const Eigen::MatrixXd templ = FromFeatures(model.feature_map, features);
+  // X~ (options.transfer: U_src V_tgt or the residual form), optionally
+  // warped in time, then the inverse affine map into template coordinates.
+  nnsf::NnsfOptions topts = model.options;
+  if (options.encode_iter > 0) topts.encode_iter = options.encode_iter;
+  const Eigen::VectorXd tempo =
+      model.tempo.size() == static_cast<Eigen::Index>(model.characters.size())
+          ? model.tempo
+          : Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.characters.size()));
+  absl::StatusOr<TranslatedFeatures> tf = TranslateFeatures(
+      model.factors, tempo, model.moments, topts, e->features, *src, *tgt, source.fps > 0 ? source.fps : 30.0);
+  if (!tf.ok()) return tf.status();
+  const Eigen::MatrixXd templ = FromFeatures(model.feature_map, tf->X);
 
   // Root motion: the source's trajectory, its displacement scaled by the
   // size ratio of the two bodies (in their own units).
   const double ratio =
       BodySize(model.proportions[*tgt]) / BodySize(model.proportions[*src]);
   Eigen::MatrixXd root = e->unified.root;
+  if (root.rows() != templ.rows()) root = eval::ResampleLinear(root, static_cast<int>(templ.rows()));
   const Eigen::RowVector2d origin = root.row(0);
   for (Eigen::Index f = 0; f < root.rows(); ++f) {
     root.row(f) = origin + (root.row(f) - origin) * ratio;
@@ -124,10 +139,11 @@ absl::StatusOr<TranslateResult> Translate(const StyleModel& model,
 
   result.template_sequence = e->unified.templ;
   result.template_sequence.points = templ;
+  result.time_scale = tf->time_scale;
   result.template_sequence.confidence.setOnes(templ.rows(), kNumJoints);
   result.template_sequence.character = model.characters[*tgt];
-  result.encode_objective = e->codes.objective;
-  result.encode_iterations = e->codes.iterations;
+  result.encode_objective = tf->encode_objective;
+  result.encode_iterations = tf->encode_iterations;
   return result;
 }
 

@@ -65,8 +65,16 @@ void FillVersion(int64_t version, const nlohmann::json& meta, v1::ModelVersion* 
 }  // namespace
 
 absl::StatusOr<nnsf::NnsfOptions> OptionsFromProto(const v1::NnsfOptions& in) {
-  nnsf::NnsfOptions o;
+  // Empty mode: the project's default; an explicit mode: the paper's
+  // translation unless the translation fields say otherwise.
+  nnsf::NnsfOptions o = in.mode().empty() ? style::DefaultTranslationOptions() : nnsf::NnsfOptions{};
   if (!in.mode().empty()) o.mode = in.mode();
+  if (in.has_gamma()) o.gamma = in.gamma();
+  if (in.class_refresh() != 0) o.class_refresh = in.class_refresh();
+  if (in.align_stride() != 0) o.align_stride = in.align_stride();
+  if (!in.transfer().empty()) o.transfer = in.transfer();
+  if (in.has_timing()) o.timing = in.timing();
+  if (in.has_smooth_seconds()) o.smooth_seconds = in.smooth_seconds();
   if (in.rank() != 0) o.rank = in.rank();
   if (in.has_alpha()) o.alpha = in.alpha();
   if (in.has_beta()) o.beta = in.beta();

@@ -11,3 +11,14 @@ target_compile_definitions(toonstyle_integration_test PRIVATE
   TOONSTYLE_CLI_BIN="$<TARGET_FILE:toonstyle>")
 add_dependencies(toonstyle_integration_test
   toonstyle-extractor toonstyle-model toonstyle-renderer toonstyle)
+
+# The evaluation command (bench/toonstyle-eval) on real data, --quick.
+toonstyle_add_test(toonstyle_eval_integration_test
+  SOURCES eval_test.cc cluster.cc
+  DEPS toonstyle::proto toonstyle::service_common absl::strings)
+target_compile_definitions(toonstyle_eval_integration_test PRIVATE
+  TOONSTYLE_EVAL_BIN="$<TARGET_FILE:toonstyle-eval>"
+  TOONSTYLE_EXTRACTOR_BIN="$<TARGET_FILE:toonstyle-extractor>"
+  TOONSTYLE_MODEL_BIN="$<TARGET_FILE:toonstyle-model>"
+  TOONSTYLE_RENDERER_BIN="$<TARGET_FILE:toonstyle-renderer>")
+add_dependencies(toonstyle_eval_integration_test toonstyle-eval)

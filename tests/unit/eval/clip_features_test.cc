@@ -1,6 +1,7 @@
 // Tests for core/eval/clip_features.h: the descriptor on a static clip and
-// on sinusoids of known frequency, Gaussian statistics, and the Frechet
-// distance against closed forms and a shared rotation.
+// on sinusoids of known frequency, the root velocity entries, Gaussian
+// statistics, and the Frechet distance against closed forms and a shared
+// rotation.
 #include "core/eval/clip_features.h"
 
 #include <cmath>
@@ -113,6 +114,82 @@ TEST(ClipDescriptor, RejectsBadInput) {
   absl::StatusOr<Eigen::VectorXd> d = ClipDescriptor(bad, 30.0);
   ASSERT_FALSE(d.ok());
   EXPECT_THAT(d.status().message(), ::testing::HasSubstr("row 4 column 7"));
+}
+
+// A root moving at (vx, vy) template units per second, from (x0, y0).
+Eigen::MatrixXd LinearRoot(int frames, double fps, double vx, double vy,
+                           double x0 = 0.0, double y0 = 0.0) {
+  Eigen::MatrixXd root(frames, 2);
+  for (int t = 0; t < frames; ++t) {
+    root(t, 0) = x0 + vx * t / fps;
+    root(t, 1) = y0 + vy * t / fps;
+  }
+  return root;
+}
+
+TEST(ClipDescriptor, RootVelocityIsTravelOverDuration) {
+  ASSERT_EQ(kDescriptorDim, 91);
+  ASSERT_EQ(kDescriptorRootOffset, 89);
+  struct Case { int frames; double fps, vx, vy; };
+  for (const Case& c : {Case{40, 30.0, 0.8, 0.0}, Case{61, 60.0, -0.3, 0.25},
+                        Case{2, 24.0, 1.5, -2.0}, Case{100, 120.0, 0.0, 0.0}}) {
+    const Eigen::MatrixXd clip = WristSwing(c.frames, c.fps, 1.0, 0.2);
+    const Eigen::MatrixXd root = LinearRoot(c.frames, c.fps, c.vx, c.vy, 0.4, -0.7);
+    absl::StatusOr<Eigen::VectorXd> d = ClipDescriptor(clip, c.fps, &root);
+    ASSERT_TRUE(d.ok()) << d.status();
+    ASSERT_EQ(d->size(), 91);
+    EXPECT_NEAR((*d)(kDescriptorRootOffset), c.vx, 1e-12) << c.frames << " frames";
+    EXPECT_NEAR((*d)(kDescriptorRootOffset + 1), c.vy, 1e-12) << c.frames << " frames";
+    // The rest of the descriptor does not depend on the root.
+    absl::StatusOr<Eigen::VectorXd> without = ClipDescriptor(clip, c.fps);
+    ASSERT_TRUE(without.ok()) << without.status();
+    EXPECT_TRUE(d->head(kDescriptorRootOffset) == without->head(kDescriptorRootOffset));
+  }
+  // Only travel counts: a root that goes out and comes back has mean velocity 0.
+  Eigen::MatrixXd round_trip(21, 2);
+  for (int t = 0; t < 21; ++t) round_trip(t, 0) = 1.0 - std::abs(t - 10) / 10.0, round_trip(t, 1) = 0;
+  absl::StatusOr<Eigen::VectorXd> d =
+      ClipDescriptor(Posture().replicate(21, 1), 30.0, &round_trip);
+  ASSERT_TRUE(d.ok()) << d.status();
+  EXPECT_NEAR(d->segment(kDescriptorRootOffset, 2).norm(), 0.0, kTol);
+}
+
+TEST(ClipDescriptor, NoRootGivesZeroVelocity) {
+  const Eigen::MatrixXd clip = WristSwing(30, 30.0, 1.0, 0.2);
+  absl::StatusOr<Eigen::VectorXd> d = ClipDescriptor(clip, 30.0);
+  ASSERT_TRUE(d.ok()) << d.status();
+  ASSERT_EQ(d->size(), kDescriptorDim);
+  EXPECT_EQ((*d)(kDescriptorRootOffset), 0.0);
+  EXPECT_EQ((*d)(kDescriptorRootOffset + 1), 0.0);
+  const Eigen::MatrixXd empty;
+  d = ClipDescriptor(clip, 30.0, &empty);
+  ASSERT_TRUE(d.ok()) << d.status();
+  EXPECT_EQ(d->segment(kDescriptorRootOffset, 2).norm(), 0.0);
+  d = ClipDescriptor(clip, 30.0, nullptr);
+  ASSERT_TRUE(d.ok()) << d.status();
+  EXPECT_EQ(d->segment(kDescriptorRootOffset, 2).norm(), 0.0);
+  // One frame: no duration, no velocity.
+  const Eigen::MatrixXd one_root = LinearRoot(1, 30.0, 1.0, 1.0, 0.5, 0.5);
+  d = ClipDescriptor(clip.topRows(1), 30.0, &one_root);
+  ASSERT_TRUE(d.ok()) << d.status();
+  EXPECT_EQ(d->segment(kDescriptorRootOffset, 2).norm(), 0.0);
+}
+
+TEST(ClipDescriptor, RejectsARootOfTheWrongShape) {
+  const Eigen::MatrixXd clip = WristSwing(30, 30.0, 1.0, 0.2);
+  for (const Eigen::MatrixXd& root :
+       {LinearRoot(29, 30.0, 1.0, 0.0), LinearRoot(31, 30.0, 1.0, 0.0),
+        Eigen::MatrixXd(Eigen::MatrixXd::Zero(30, 3)), Eigen::MatrixXd(Eigen::MatrixXd::Zero(30, 1))}) {
+    absl::StatusOr<Eigen::VectorXd> d = ClipDescriptor(clip, 30.0, &root);
+    ASSERT_FALSE(d.ok()) << root.rows() << " by " << root.cols();
+    EXPECT_EQ(d.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(d.status().message(), ::testing::HasSubstr("root"));
+  }
+  Eigen::MatrixXd nan_root = LinearRoot(30, 30.0, 1.0, 0.0);
+  nan_root(12, 1) = NAN;
+  absl::StatusOr<Eigen::VectorXd> d = ClipDescriptor(clip, 30.0, &nan_root);
+  ASSERT_FALSE(d.ok());
+  EXPECT_EQ(d.status().code(), absl::StatusCode::kInvalidArgument);
 }
 
 TEST(GaussianStats, MatchesHandComputedMoments) {

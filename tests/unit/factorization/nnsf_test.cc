@@ -176,8 +176,9 @@ TEST(TrainNnsf, RejectsInvalidDataWithMessages) {
   bad.psi = {1, 1, 1};
   EXPECT_THAT(TrainNnsf(good, bad, &model).status().message(), HasSubstr("psi"));
   bad = o;
-  bad.mode = "coupled";
-  EXPECT_THAT(TrainNnsf(good, bad, &model).status().message(), HasSubstr("only 'paper'"));
+  bad.mode = "bogus";
+  EXPECT_THAT(TrainNnsf(good, bad, &model).status().message(),
+              HasSubstr("unknown mode 'bogus'; known: paper, coupled, proximal, aligned"));
 }
 
 }  // namespace

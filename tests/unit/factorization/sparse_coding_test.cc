@@ -346,7 +346,7 @@ TEST(SparseCode, RejectsInvalidInputsWithMessages) {
   EXPECT_THAT(SparseCode(x, o, &wrong).status().message(), HasSubstr("initial V"));
 
   NnsfOptions bad_o = o;
-  bad_o.mode = "coupled";
+  bad_o.mode = "bogus";  // "coupled" etc. are valid modes now (nnsf_options.h kModes)
   EXPECT_THAT(SparseCode(x, bad_o, &f).status().message(), HasSubstr("mode"));
   bad_o = o;
   bad_o.rank = 0;

@@ -1,0 +1,116 @@
+// Training and translation on feature matrices, shared by the model service
+// (StyleModel, style_model.h) and the evaluation (eval_methods.h): the NNSF
+// modes of nnsf_options.h plus the parts that need whole clips rather than
+// frames (nnsf.md section 5, beyond the paper):
+//   - mode "aligned": the rows of NnsfData::aligned come from dynamic time
+//     warping (core/eval/dtw.h) of every clip of a motion class to a pivot
+//     clip of the same class (the pivot character is the one with the most
+//     clips, so it is the best connected; ties go to the lower index);
+//   - the tempo model for `timing`: log clip duration = tau_character +
+//     mu_class, least squares over the observed (character, class) cells,
+//     sum(tau) = 0; a translation from a to b is resampled in time by
+//     exp(tau_b - tau_a);
+//   - `transfer`: "codes" (X~ = U_src V_tgt), "residual"
+//     (X~ = X_src + U_src (V_tgt - V_src)), "moments" (each feature's mean
+//     and spread over the clip moved by the characters' offsets in a two-way
+//     additive model of per-clip mean and log standard deviation, fitted
+//     like the tempo: X~ = mu + (a_tgt - a_src) + (X - mu) .* exp(b_tgt -
+//     b_src), mu the source clip's mean) or "residual_moments" (moments plus
+//     the mean-free residual delta of the codes).
+//
+// Thread-safety: pure functions; safe from any thread.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/statusor.h"
+#include "core/factorization/nnsf.h"
+#include "core/factorization/nnsf_options.h"
+
+namespace toonstyle::style {
+
+// One clip as NNSF features (#frames by d, >= 0) with its labels.
+struct FeatureClip {
+  Eigen::MatrixXd X;
+  int character = 0;
+  int motion_class = 0;
+};
+
+// Per character offsets of the per-clip feature statistics (#characters by
+// d each; centred over characters): mean and log(std + kMomentStdFloor).
+struct StyleMoments {
+  Eigen::MatrixXd mean;
+  Eigen::MatrixXd log_std;
+};
+// Added to a clip's standard deviation before the log (feature units), so
+// still coordinates do not produce huge ratios.
+inline constexpr double kMomentStdFloor = 1e-3;
+// Spread ratios are capped at exp(+-kMaxLogScale).
+inline constexpr double kMaxLogScale = 1.5;
+
+struct TrainedFactors {
+  nnsf::NnsfModel factors;
+  nnsf::TrainSummary summary;
+  std::vector<Eigen::VectorXi> labels;  // per character, class per frame
+  // Per character log-tempo tau (sum 0); zeros when no class is shared.
+  Eigen::VectorXd tempo;
+  StyleMoments moments;
+  int aligned_rows = 0;  // rows of the joint problem ("aligned" mode)
+};
+
+// Every clip needs >= 1 frame, labels in range, finite non-negative X of one
+// width; every character at least one clip. Errors name the clip.
+absl::StatusOr<TrainedFactors> TrainFactors(const std::vector<FeatureClip>& clips,
+                                            int num_characters, int num_classes,
+                                            const nnsf::NnsfOptions& options,
+                                            const nnsf::ProgressCallback& cb = {});
+
+// Two-way additive model value(clip) ~ tau[character] + mu[class] over the
+// observed (character, class) cells (clip values averaged per cell), least
+// squares by alternating means, tau centred over characters. values:
+// #clips by dim, row i for clips[i]. Returns tau, #characters by dim.
+Eigen::MatrixXd FitAdditive(const std::vector<FeatureClip>& clips, const Eigen::MatrixXd& values,
+                            int num_characters, int num_classes);
+
+// The style moments (see StyleMoments) of the clips.
+StyleMoments FitMoments(const std::vector<FeatureClip>& clips, int num_characters,
+                        int num_classes);
+
+// The moment transfer of one clip X from character src to tgt.
+Eigen::MatrixXd TransferMoments(const Eigen::MatrixXd& X, const StyleMoments& m, int src, int tgt);
+
+// The fitted tempo offsets (see header comment).
+Eigen::VectorXd FitTempo(const std::vector<FeatureClip>& clips, int num_characters,
+                         int num_classes);
+
+// NnsfData::aligned for mode "aligned", every `stride`-th pivot frame.
+// Frame indices refer to each character's clips stacked in input order.
+absl::StatusOr<Eigen::MatrixXi> BuildAlignedRows(const std::vector<FeatureClip>& clips,
+                                                 int num_characters, int num_classes,
+                                                 int stride = 2);
+
+struct TranslatedFeatures {
+  Eigen::MatrixXd X;          // translated features (#frames may differ with timing)
+  Eigen::MatrixXd codes;      // the source's codes, #source frames by k
+  double time_scale = 1.0;    // output frames / source frames (1 without timing)
+  double encode_objective = 0;
+  int encode_iterations = 0;
+};
+
+// Source features of character `src` rendered with character `tgt`'s style,
+// by options.transfer, options.timing and options.smooth_seconds (fps: the
+// clip's frame rate, > 0). encode_iter <= 0 uses the options' value.
+absl::StatusOr<TranslatedFeatures> TranslateFeatures(const nnsf::NnsfModel& model,
+                                                     const Eigen::VectorXd& tempo,
+                                                     const StyleMoments& moments,
+                                                     const nnsf::NnsfOptions& options,
+                                                     const Eigen::MatrixXd& X_src, int src,
+                                                     int tgt, double fps, int encode_iter = 0);
+
+// Gaussian smoothing of the rows of m over time (sigma in frames; edges
+// renormalized so a constant signal stays constant). sigma <= 0: m itself.
+Eigen::MatrixXd SmoothRows(const Eigen::MatrixXd& m, double sigma_frames);
+
+}  // namespace toonstyle::style
