@@ -42,11 +42,11 @@ BVH clips named <prefix>_<content>_<style>_<take>.bvh (evaluation.md).
                         (default: eval_out)
   --quick               the CI setting: 14 folds, ranks 4,16, 60 iterations
   --methods LIST        comma-separated (default: all): %s
-  --ranks LIST          ranks k of the sweep (default: 1,2,4,8,16,24,34)
+  --ranks LIST          ranks k of the sweep (default: 1,2,4,8,16,34)
   --table_rank K        rank of the printed table, run on every fold
                         (default 16, or the nearest rank of the sweep)
   --sweep_folds N       the other ranks run on N folds, round-robin over
-                        styles (default 28; 0 = all folds)
+                        styles (default 14, one per style; 0 = all folds)
   --source_style NAME   style translated from (default: normal; if absent,
                         every other style in turn)
   --azimuth DEG         camera turn about the up axis (default 45)
@@ -88,7 +88,7 @@ int Fail(const std::string& msg) {
 int main(int argc, char** argv) {
   std::string data_dir, out_dir = "eval_out", export_dir;
   std::vector<std::string> methods = protocol::AllMethodNames();
-  std::vector<int> ranks = {1, 2, 4, 8, 16, 24, 34};
+  std::vector<int> ranks = {1, 2, 4, 8, 16, 34};
   bool ranks_given = false, quick = false;
   int table_rank = 16;
   protocol::EvalOptions eo;
@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
   lo.camera.azimuth_deg = 45;
   lo.camera.relative_to_facing = true;
   protocol::MethodParams params;
-  int max_folds = -1, max_iter = -1, pooled_iter = -1, encode_iter = -1, sweep_folds = 28;
+  int max_folds = -1, max_iter = -1, pooled_iter = -1, encode_iter = -1, sweep_folds = 14;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](std::string* out) {
