@@ -92,6 +92,13 @@ class TranslationMethod {
     return std::numeric_limits<double>::quiet_NaN();
   }
 
+  // Seconds the last Train spent fitting, when the method knows better than
+  // the caller's clock (e.g. a model shared with an identical earlier
+  // training); NaN = use the measured wall time.
+  virtual double train_seconds() const {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+
   // Per-frame codes (#frames by #components) of a clip of a style the method
   // was trained on, for the class-separability metric. Methods without
   // codes return kUnimplemented.

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -138,11 +139,19 @@ absl::Status WriteReport(const EvalReport& report, int table_rank, const std::st
           s.x.push_back(r.rank);
           s.y.push_back(r.*(m.field));
         }
-        bool any = false;
-        for (double y : s.y) any = any || std::isfinite(y);
-        if (any) p.series.push_back(std::move(s));
+        // Series without a value stay (empty) so every method keeps one
+        // colour across panels.
+        if (s.x.empty()) {
+          s.x = {static_cast<double>(*ranks.begin())};
+          s.y = {std::numeric_limits<double>::quiet_NaN()};
+        }
+        p.series.push_back(std::move(s));
       }
-      if (!p.series.empty()) panels.push_back(std::move(p));
+      bool any = false;
+      for (const auto& ser : p.series) {
+        for (double y : ser.y) any = any || std::isfinite(y);
+      }
+      if (any) panels.push_back(std::move(p));
     }
     absl::StatusOr<cv::Mat> grid = plot::RenderGrid(panels, 2, {900, 520});
     if (!grid.ok()) return grid.status();

@@ -420,6 +420,7 @@ absl::StatusOr<EvalReport> RunTranslationEval(const EvalDataset& data,
       const auto t0 = Clock::now();
       absl::Status st = method->Train(train, S, M);
       r.train_s = SecondsSince(t0);
+      if (st.ok() && std::isfinite(method->train_seconds())) r.train_s = method->train_seconds();
       if (!st.ok()) {
         r.failure = std::string(st.message());
       } else {

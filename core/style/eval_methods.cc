@@ -1,6 +1,7 @@
 // NNSF methods for the evaluation (eval_methods.h).
 #include "core/style/eval_methods.h"
 
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <future>
@@ -28,6 +29,7 @@ struct Trained {
   std::vector<int> character_of;  // style -> character index, -1 if unseen
   double rmse = std::numeric_limits<double>::quiet_NaN();
   int64_t clipped = 0;
+  double seconds = 0;  // wall time of the training itself
 };
 using TrainedPtr = std::shared_ptr<const Trained>;
 
@@ -164,6 +166,9 @@ class NnsfMethod final : public eval::internal::RivalBase {
     return u;
   }
 
+  double train_seconds() const override {
+    return trained_state_ ? trained_state_->seconds : std::numeric_limits<double>::quiet_NaN();
+  }
   double training_rmse() const override {
     return trained_state_ ? trained_state_->rmse : std::numeric_limits<double>::quiet_NaN();
   }
@@ -179,6 +184,7 @@ class NnsfMethod final : public eval::internal::RivalBase {
 
   absl::StatusOr<TrainedPtr> TrainNew(const std::vector<eval::LabeledClip>& clips,
                                       int num_styles, int num_contents) const {
+    const auto start = std::chrono::steady_clock::now();
     auto out = std::make_shared<Trained>();
     std::vector<FeatureClip> fc;
     fc.reserve(clips.size());
@@ -234,6 +240,8 @@ class NnsfMethod final : public eval::internal::RivalBase {
     }
     out->rmse = std::sqrt(rss / static_cast<double>(std::max<Eigen::Index>(n, 1))) /
                 o_.feature_map.scale;
+    out->seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return TrainedPtr(std::move(out));
   }
 
