@@ -36,20 +36,6 @@ double SecondsSince(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-SkeletonSequence Concatenate(const std::vector<const SkeletonSequence*>& seqs) {
-  SkeletonSequence out = *seqs.front();
-  Eigen::Index rows = 0;
-  for (const auto* s : seqs) rows += s->points.rows();
-  out.points.resize(rows, kFeatureDim);
-  out.confidence.resize(rows, kNumJoints);
-  Eigen::Index r = 0;
-  for (const auto* s : seqs) {
-    out.points.middleRows(r, s->points.rows()) = s->points;
-    out.confidence.middleRows(r, s->points.rows()) = s->confidence;
-    r += s->points.rows();
-  }
-  return out;
-}
 
 // Per-fold classifiers on real clips (all but the held-out ones).
 struct FoldClassifiers {
@@ -178,7 +164,7 @@ absl::StatusOr<EvalDataset> LoadBvhFolder(const std::string& dir, const LoadOpti
     for (const auto& q : seqs) {
       if (q.character == data.styles[s]) mine.push_back(&q);
     }
-    absl::StatusOr<BodyProportion> p = EstimateProportion(Concatenate(mine));
+    absl::StatusOr<BodyProportion> p = EstimateProportion(ConcatenateFrames(mine));
     if (!p.ok())
       return absl::InvalidArgumentError(absl::StrCat("style '", data.styles[s], "': ",
                                                      p.status().message()));

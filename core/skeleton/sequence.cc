@@ -113,6 +113,21 @@ bool IsComplete(const SkeletonSequence& seq) {
   return !seq.points.array().isNaN().any();
 }
 
+SkeletonSequence ConcatenateFrames(const std::vector<const SkeletonSequence*>& seqs) {
+  SkeletonSequence out = *seqs.front();
+  Eigen::Index rows = 0;
+  for (const auto* s : seqs) rows += s->points.rows();
+  out.points.resize(rows, kFeatureDim);
+  out.confidence.resize(rows, kNumJoints);
+  Eigen::Index r = 0;
+  for (const auto* s : seqs) {
+    out.points.middleRows(r, s->points.rows()) = s->points;
+    out.confidence.middleRows(r, s->points.rows()) = s->confidence;
+    r += s->points.rows();
+  }
+  return out;
+}
+
 absl::Status RequireComplete(const SkeletonSequence& seq) {
   if (seq.points.cols() != kFeatureDim) {
     return absl::InvalidArgumentError(

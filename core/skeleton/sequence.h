@@ -14,6 +14,8 @@
 // Thread-safety: a plain value type; no internal synchronization.
 #pragma once
 
+#include <vector>
+
 #include <Eigen/Core>
 #include <string>
 #include <string_view>
@@ -74,5 +76,10 @@ bool IsComplete(const SkeletonSequence& seq);
 // OkStatus when IsComplete, else InvalidArgument naming the first missing
 // frame and joint (e.g. for algorithms that cannot handle gaps).
 absl::Status RequireComplete(const SkeletonSequence& seq);
+
+// The frames of several sequences stacked in order (labels, fps and space
+// from the first; e.g. all clips of one character, for its proportion).
+// `seqs` must be non-empty and hold no null pointer.
+SkeletonSequence ConcatenateFrames(const std::vector<const SkeletonSequence*>& seqs);
 
 }  // namespace toonstyle

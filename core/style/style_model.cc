@@ -14,21 +14,6 @@
 namespace toonstyle::style {
 namespace {
 
-// All sequences of one character stacked into one (for its proportion).
-SkeletonSequence Concatenate(const std::vector<const SkeletonSequence*>& seqs) {
-  SkeletonSequence out = *seqs.front();
-  Eigen::Index rows = 0;
-  for (const auto* s : seqs) rows += s->points.rows();
-  out.points.resize(rows, kFeatureDim);
-  out.confidence.resize(rows, kNumJoints);
-  Eigen::Index r = 0;
-  for (const auto* s : seqs) {
-    out.points.middleRows(r, s->points.rows()) = s->points;
-    out.confidence.middleRows(r, s->points.rows()) = s->confidence;
-    r += s->points.rows();
-  }
-  return out;
-}
 
 std::string SummaryToText(const nnsf::Summary& s) { return s.BriefReport(); }
 
@@ -126,7 +111,7 @@ absl::StatusOr<StyleModel> TrainStyleModel(
       }
     }
     model.units[c] = mine.front()->unit;
-    const SkeletonSequence all = Concatenate(mine);
+    const SkeletonSequence all = ConcatenateFrames(mine);
     absl::StatusOr<BodyProportion> prop = EstimateProportion(all);
     if (!prop.ok()) {
       return absl::InvalidArgumentError(absl::StrCat(
