@@ -76,7 +76,8 @@ class TranslationMethod {
                              int num_styles, int num_contents) = 0;
 
   // The source clip (its style and content set) rendered in target_style:
-  // #frames(source) by 34. Errors: not trained (kFailedPrecondition), a bad
+  // #frames by 34, as many frames as the source unless the method also
+  // changes timing (the NNSF `timing` option). Errors: not trained (kFailedPrecondition), a bad
   // source clip or target style (kInvalidArgument), or a style the training
   // data never showed (kFailedPrecondition).
   virtual absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,

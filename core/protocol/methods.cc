@@ -18,7 +18,7 @@ std::vector<std::string> AllMethodNames() {
           "nnsf_aligned",  "nnsf_timing",   "nnsf_residual", "nnsf_best"};
 }
 
-absl::StatusOr<nnsf::NnsfOptions> NnsfMethodOptions(const std::string& name,
+absl::StatusOr<nnsf::NnsfOptions> NnsfOptionsFor(const std::string& name,
                                                     const nnsf::NnsfOptions& base) {
   nnsf::NnsfOptions o = base;
   o.transfer = "codes";
@@ -101,7 +101,7 @@ absl::StatusOr<std::vector<MethodSpec>> MakeMethods(const std::vector<std::strin
       const int t = params.bilinear_time_samples;
       spec.make = [t](int k) { return eval::MakeBilinear(k, t); };
     } else {
-      absl::StatusOr<nnsf::NnsfOptions> o = NnsfMethodOptions(n, params.nnsf);
+      absl::StatusOr<nnsf::NnsfOptions> o = NnsfOptionsFor(n, params.nnsf);
       if (!o.ok()) {
         if (absl::StartsWith(n, "nnsf:")) return o.status();
         return absl::InvalidArgumentError(absl::StrCat("unknown method '", n, "' (known: ",

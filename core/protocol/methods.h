@@ -43,7 +43,7 @@ absl::StatusOr<std::vector<MethodSpec>> MakeMethods(const std::vector<std::strin
                                                     const MethodParams& params);
 
 // The NNSF options of a named NNSF method (e.g. "nnsf_best") on top of base.
-absl::StatusOr<nnsf::NnsfOptions> NnsfMethodOptions(const std::string& name,
+absl::StatusOr<nnsf::NnsfOptions> NnsfOptionsFor(const std::string& name,
                                                     const nnsf::NnsfOptions& base);
 
 }  // namespace toonstyle::protocol

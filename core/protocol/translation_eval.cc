@@ -585,15 +585,13 @@ absl::StatusOr<EvalReport> RunTranslationEval(const EvalDataset& data,
       // Separability of this method's codes, from a model on all clips.
       row.separability = kNaN;
       std::unique_ptr<eval::TranslationMethod> full = methods[m].make(std::max(k, 1));
-      absl::StatusOr<Eigen::MatrixXd> probe = absl::UnimplementedError("");
       if (full->Train(data.clips, S, M).ok()) {
-        probe = full->Codes(data.clips[0]);
-        if (probe.ok()) {
-          Eigen::MatrixXd x;
-          std::vector<int> labels, folds;
-          absl::Status st = frames_of([&](int i) { return full->Codes(data.clips[i]); }, &x, &labels, &folds);
-          if (st.ok()) row.separability = FoldedAccuracy(x, labels, folds, sep_folds);
-        }
+        // Methods without codes fail on the first clip (kUnimplemented): NaN.
+        Eigen::MatrixXd x;
+        std::vector<int> labels, folds;
+        absl::Status st =
+            frames_of([&](int i) { return full->Codes(data.clips[i]); }, &x, &labels, &folds);
+        if (st.ok()) row.separability = FoldedAccuracy(x, labels, folds, sep_folds);
       }
       say(absl::StrFormat("%-18s %s SRA %.3f CRA %.3f hmean %.3f error %.4f sep %.3f", row.method,
                           k > 0 ? absl::StrCat("k=", k) : std::string("   "), row.sra, row.cra,
@@ -608,7 +606,6 @@ absl::StatusOr<EvalReport> RunTranslationEval(const EvalDataset& data,
     row.method = "real";
     row.rmse = row.separability = row.ratio = row.fd = row.train_s = row.translate_ms = kNaN;
     int hs = 0, hc = 0, n = 0;
-    double err = 0;
     std::vector<int> sh(S, 0), ch(S, 0), cnt(S, 0);
     for (int f = 0; f < F; ++f) {
       const Fold& fold = report.folds[f];
@@ -624,7 +621,6 @@ absl::StatusOr<EvalReport> RunTranslationEval(const EvalDataset& data,
         ++n;
       }
     }
-    (void)err;
     row.translations = n;
     row.folds = F;
     row.error = 0;

@@ -135,12 +135,12 @@ struct EvalReport {
   double seconds = 0;
 };
 
-// Every fold of the protocol (see header comment), in (style, content)
-// order, then thinned to options.max_folds.
 // Indices of at most n folds (all if n <= 0), round-robin over target
 // styles, each style starting at a different content; sorted.
 std::vector<int> ThinFolds(const std::vector<Fold>& folds, int num_styles, int n);
 
+// Every fold of the protocol (see header comment), in (style, content)
+// order, then thinned to options.max_folds.
 std::vector<Fold> MakeFolds(const EvalDataset& data, const EvalOptions& options,
                             std::string* source_style_used);
 

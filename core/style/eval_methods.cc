@@ -201,8 +201,9 @@ class NnsfMethod final : public eval::internal::RivalBase {
       if (seen[s] > 0) out->character_of[s] = num_chars++;
     }
     for (FeatureClip& c : fc) c.character = out->character_of[c.character];
-    std::vector<Eigen::MatrixXd> x(num_chars);
-    {
+    if (o_.independent) {
+      // Each style's frames stacked, Algorithm 1 on them alone.
+      std::vector<Eigen::MatrixXd> x(num_chars);
       std::vector<Eigen::Index> rows(num_chars, 0), next(num_chars, 0);
       for (const FeatureClip& c : fc) rows[c.character] += c.X.rows();
       for (int c = 0; c < num_chars; ++c) x[c].resize(rows[c], kFeatureDim);
@@ -210,36 +211,33 @@ class NnsfMethod final : public eval::internal::RivalBase {
         x[c.character].middleRows(next[c.character], c.X.rows()) = c.X;
         next[c.character] += c.X.rows();
       }
-    }
-    if (o_.independent) {
       out->model.U.resize(num_chars);
       out->model.V.resize(num_chars);
       out->tempo = Eigen::VectorXd::Zero(num_chars);
       out->moments = FitMoments(fc, num_chars, num_contents);
+      double rss = 0;
+      Eigen::Index n = 0;
       for (int c = 0; c < num_chars; ++c) {
         nnsf::NnsfOptions o = o_.nnsf;
         o.seed = o_.nnsf.seed + 7919 * static_cast<uint64_t>(c + 1);  // own draw per style
         nnsf::Factors f;
         absl::StatusOr<nnsf::Summary> s = nnsf::SparseCode(x[c], o, &f);
         if (!s.ok()) return s.status();
+        rss += (x[c] - f.U * f.V).squaredNorm();
+        n += x[c].size();
         out->model.U[c] = std::move(f.U);
         out->model.V[c] = std::move(f.V);
       }
+      out->rmse = std::sqrt(rss / static_cast<double>(std::max<Eigen::Index>(n, 1))) /
+                  o_.feature_map.scale;
     } else {
       absl::StatusOr<TrainedFactors> t = TrainFactors(fc, num_chars, num_contents, o_.nnsf);
       if (!t.ok()) return t.status();
       out->model = std::move(t->factors);
       out->tempo = std::move(t->tempo);
       out->moments = std::move(t->moments);
+      out->rmse = t->reconstruction_rmse / o_.feature_map.scale;
     }
-    double rss = 0;
-    Eigen::Index n = 0;
-    for (int c = 0; c < num_chars; ++c) {
-      rss += (x[c] - out->model.U[c] * out->model.V[c]).squaredNorm();
-      n += x[c].size();
-    }
-    out->rmse = std::sqrt(rss / static_cast<double>(std::max<Eigen::Index>(n, 1))) /
-                o_.feature_map.scale;
     out->seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return TrainedPtr(std::move(out));

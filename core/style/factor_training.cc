@@ -236,6 +236,13 @@ absl::StatusOr<TrainedFactors> TrainFactors(const std::vector<FeatureClip>& clip
   absl::StatusOr<nnsf::TrainSummary> s = nnsf::TrainNnsf(data, options, &out.factors, cb);
   if (!s.ok()) return s.status();
   out.summary = *std::move(s);
+  double rss = 0;
+  for (int c = 0; c < num_characters; ++c) {
+    rss += (data.X[c] - out.factors.U[c] * out.factors.V[c]).squaredNorm();
+    out.frames += data.X[c].rows();
+  }
+  out.reconstruction_rmse =
+      std::sqrt(rss / static_cast<double>(std::max<int64_t>(1, out.frames * d)));
   out.labels = std::move(data.labels);
   out.tempo = FitTempo(clips, num_characters, num_classes);
   out.moments = FitMoments(clips, num_characters, num_classes);
@@ -282,30 +289,30 @@ absl::StatusOr<TranslatedFeatures> TranslateFeatures(const nnsf::NnsfModel& mode
   nnsf::NnsfOptions o = options;
   if (encode_iter > 0) o.encode_iter = encode_iter;
   TranslatedFeatures out;
-  absl::StatusOr<nnsf::Summary> e = nnsf::EncodeFixedV(X_src, model.V[src], o, &out.codes);
-  if (!e.ok()) return e.status();
-  out.encode_objective = e->final_objective;
-  out.encode_iterations = e->iterations;
+  // The "moments" transfer needs no codes: skip the encoding.
+  if (options.transfer != "moments") {
+    absl::StatusOr<nnsf::Summary> e = nnsf::EncodeFixedV(X_src, model.V[src], o, &out.codes);
+    if (!e.ok()) return e.status();
+    out.encode_objective = e->final_objective;
+    out.encode_iterations = e->iterations;
+  }
   const Eigen::MatrixXd codes = SmoothRows(out.codes, options.smooth_seconds * fps);
   if (options.transfer == "residual") {
     out.X = X_src + codes * (model.V[tgt] - model.V[src]);
-  } else if (options.transfer == "moments") {
+  } else if (options.transfer == "moments" || options.transfer == "residual_moments") {
     if (moments.mean.rows() != C || moments.log_std.rows() != C ||
         moments.mean.cols() != X_src.cols() || moments.log_std.cols() != X_src.cols())
-      return absl::FailedPreconditionError(
-          "transfer 'moments' needs the model's style moments (retrain: older models lack them)");
+      return absl::FailedPreconditionError(absl::StrCat(
+          "transfer '", options.transfer,
+          "' needs the model's style moments (retrain: older models lack them)"));
     out.X = TransferMoments(X_src, moments, src, tgt);
-  } else if (options.transfer == "residual_moments") {
-    if (moments.mean.rows() != C || moments.log_std.rows() != C ||
-        moments.mean.cols() != X_src.cols() || moments.log_std.cols() != X_src.cols())
-      return absl::FailedPreconditionError(
-          "transfer 'residual_moments' needs the model's style moments (retrain: older models lack them)");
-    // The moment transfer, plus what the style weights add beyond a change
-    // of mean and spread: the residual delta with its own mean removed and
-    // its spread matched by the moments.
-    Eigen::MatrixXd delta = codes * (model.V[tgt] - model.V[src]);
-    delta.rowwise() -= delta.colwise().mean();
-    out.X = TransferMoments(X_src, moments, src, tgt) + delta;
+    if (options.transfer == "residual_moments") {
+      // Plus what the style weights add beyond a change of mean and spread:
+      // the residual delta of the codes with its own mean removed.
+      Eigen::MatrixXd delta = codes * (model.V[tgt] - model.V[src]);
+      delta.rowwise() -= delta.colwise().mean();
+      out.X += delta;
+    }
   } else {
     out.X = nnsf::TranslateCodes(codes, model.V[tgt]);
   }

@@ -58,6 +58,10 @@ struct TrainedFactors {
   Eigen::VectorXd tempo;
   StyleMoments moments;
   int aligned_rows = 0;  // rows of the joint problem ("aligned" mode)
+  // sqrt(mean (X - U V)^2) over every training frame and feature (feature
+  // units), and the number of frames.
+  double reconstruction_rmse = 0;
+  int64_t frames = 0;
 };
 
 // Every clip needs >= 1 frame, labels in range, finite non-negative X of one
@@ -94,8 +98,9 @@ absl::StatusOr<Eigen::MatrixXi> BuildAlignedRows(const std::vector<FeatureClip>&
 struct TranslatedFeatures {
   Eigen::MatrixXd X;          // translated features (#frames may differ with timing)
   Eigen::MatrixXd codes;      // the source's codes, #source frames by k
+                              // (empty for transfer "moments", which needs none)
   double time_scale = 1.0;    // output frames / source frames (1 without timing)
-  double encode_objective = 0;
+  double encode_objective = 0;  // 0 / 0 when no encoding ran
   int encode_iterations = 0;
 };
 

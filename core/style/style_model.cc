@@ -88,10 +88,7 @@ absl::StatusOr<StyleModel> TrainStyleModel(
   model.motion_classes.assign(classes.begin(), classes.end());
   const int num_chars = static_cast<int>(model.characters.size());
 
-  nnsf::NnsfData data;
-  data.num_classes = static_cast<int>(model.motion_classes.size());
-  data.X.resize(num_chars);
-  data.labels.resize(num_chars);
+  const int num_classes = static_cast<int>(model.motion_classes.size());
   model.proportions.resize(num_chars);
   model.units.resize(num_chars);
 
@@ -121,11 +118,6 @@ absl::StatusOr<StyleModel> TrainStyleModel(
     absl::StatusOr<Unifier> unifier = Unifier::Create(*prop);
     if (!unifier.ok()) return unifier.status();
 
-    Eigen::MatrixXd& X = data.X[c];
-    X.resize(all.num_frames(), kFeatureDim);
-    Eigen::VectorXi& labels = data.labels[c];
-    labels.resize(all.num_frames());
-    Eigen::Index row = 0;
     for (const auto* s : mine) {
       absl::StatusOr<UnifiedSequence> u = unifier->ToTemplate(*s);
       if (!u.ok()) return u.status();
@@ -135,18 +127,13 @@ absl::StatusOr<StyleModel> TrainStyleModel(
             absl::StrCat("character '", model.characters[c], "', class '",
                          s->motion_class, "': ", f.status().message()));
       }
-      X.middleRows(row, f->rows()) = *f;
-      feature_clips.push_back({*f, c, 0});
       const int cls = static_cast<int>(
           std::lower_bound(model.motion_classes.begin(),
                            model.motion_classes.end(), s->motion_class) -
           model.motion_classes.begin());
-      labels.segment(row, f->rows()).setConstant(cls);
-      feature_clips.back().motion_class = cls;
-      row += f->rows();
+      feature_clips.push_back({*std::move(f), c, cls});
     }
   }
-  model.labels = data.labels;
 
   // Progress stages name characters, not indices.
   nnsf::ProgressCallback cb;
@@ -164,10 +151,11 @@ absl::StatusOr<StyleModel> TrainStyleModel(
   }
   const auto t0 = std::chrono::steady_clock::now();
   absl::StatusOr<TrainedFactors> trained = TrainFactors(
-      feature_clips, num_chars, data.num_classes, options, cb);
+      feature_clips, num_chars, num_classes, options, cb);
   if (!trained.ok()) return trained.status();
   model.factors = std::move(trained->factors);
   model.tempo = std::move(trained->tempo);
+  model.labels = std::move(trained->labels);
   model.moments = std::move(trained->moments);
   const nnsf::TrainSummary* summary = &trained->summary;
   const double seconds =
@@ -177,18 +165,11 @@ absl::StatusOr<StyleModel> TrainStyleModel(
   for (int c = 0; c < num_chars; ++c) {
     per_char[model.characters[c]] = HistoryJson(summary->per_character[c]);
   }
-  double rss = 0;
-  Eigen::Index frames = 0;
-  for (int c = 0; c < num_chars; ++c) {
-    rss += (data.X[c] - model.factors.U[c] * model.factors.V[c]).squaredNorm();
-    frames += data.X[c].rows();
-  }
   model.training_summary = {
       {"objective", summary->objective},
       {"class_term", summary->class_term},
-      {"reconstruction_rmse",
-       std::sqrt(rss / static_cast<double>(frames * kFeatureDim))},
-      {"frames", frames},
+      {"reconstruction_rmse", trained->reconstruction_rmse},
+      {"frames", trained->frames},
       {"seconds", seconds},
       {"pooled", HistoryJson(summary->pooled)},
       {"aligned", HistoryJson(summary->aligned)},

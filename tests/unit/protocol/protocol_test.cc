@@ -97,14 +97,14 @@ TEST(Methods, RegistryKnowsEveryNameAndRejectsOthers) {
   ASSERT_FALSE(bad.ok());
   EXPECT_THAT(std::string(bad.status().message()), HasSubstr("warp"));
   absl::StatusOr<nnsf::NnsfOptions> o =
-      NnsfMethodOptions("nnsf:aligned+residual_moments+smooth=0.5+timing", {});
+      NnsfOptionsFor("nnsf:aligned+residual_moments+smooth=0.5+timing", {});
   ASSERT_TRUE(o.ok()) << o.status();
   EXPECT_EQ(o->mode, "aligned");
   EXPECT_EQ(o->transfer, "residual_moments");
   EXPECT_TRUE(o->timing);
   EXPECT_DOUBLE_EQ(o->smooth_seconds, 0.5);
-  EXPECT_FALSE(NnsfMethodOptions("nnsf:aligned+warp", {}).ok());
-  EXPECT_FALSE(NnsfMethodOptions("nnsf:nonsense", {}).ok());
+  EXPECT_FALSE(NnsfOptionsFor("nnsf:aligned+warp", {}).ok());
+  EXPECT_FALSE(NnsfOptionsFor("nnsf:nonsense", {}).ok());
 }
 
 TEST(RunTranslationEval, CopyIsSanityRowAndMeanOffsetRecoversAdditiveStyle) {

@@ -412,6 +412,9 @@ TEST(TranslateFeatures, MomentsTransferMovesMeanAndSpread) {
       TranslateFeatures(model, Eigen::VectorXd::Zero(2), moments, o, clips[0].X, 0, 1, 30.0);
   ASSERT_TRUE(t.ok()) << t.status();
   EXPECT_LT((t->X - moved).norm(), 1e-12);
+  // It needs no codes, so none are computed.
+  EXPECT_EQ(t->codes.size(), 0);
+  EXPECT_EQ(t->encode_iterations, 0);
   // Without moments the moment transfers cannot run.
   for (const char* transfer : {"moments", "residual_moments"}) {
     o.transfer = transfer;
@@ -427,6 +430,7 @@ TEST(TranslateFeatures, MomentsTransferMovesMeanAndSpread) {
   absl::StatusOr<TranslatedFeatures> rm =
       TranslateFeatures(model, Eigen::VectorXd::Zero(2), moments, o, clips[0].X, 0, 1, 30.0);
   ASSERT_TRUE(rm.ok()) << rm.status();
+  ASSERT_EQ(rm->codes.rows(), clips[0].X.rows());
   Eigen::MatrixXd delta = rm->codes * (model.V[1] - model.V[0]);
   delta.rowwise() -= delta.colwise().mean();
   EXPECT_LT((rm->X - (moved + delta)).norm(), 1e-12);
