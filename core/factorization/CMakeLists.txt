@@ -7,10 +7,11 @@ toonstyle_add_library(factorization
     row_pass_generic.cc
     row_pass_avx2.cc
     row_pass_avx512.cc
+    step_search.cc
     sparse_coding.cc
     extended.cc
     nnsf.cc
-  PUBLIC_DEPS Eigen3::Eigen absl::status absl::statusor
+  PUBLIC_DEPS Eigen3::Eigen absl::status absl::statusor absl::function_ref
   PRIVATE_DEPS absl::strings absl::str_format Threads::Threads)
 # Training is dominated by the row pass; -O3 lets GCC vectorize and unroll it.
 target_compile_options(toonstyle_factorization PRIVATE -O3)

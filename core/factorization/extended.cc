@@ -10,6 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/factorization/init.h"
 #include "core/factorization/nnsf.h"
+#include "core/factorization/step_search.h"
 
 namespace toonstyle::nnsf {
 namespace {
@@ -177,35 +178,26 @@ absl::StatusOr<Summary> SparseCodeExtended(const Eigen::MatrixXd& X, const Exten
   summary.termination = TerminationType::kMaxIterations;
   const int max_iter = update_v ? o.max_iter : o.encode_iter;
   summary.message = absl::StrCat("reached max_iter = ", max_iter);
-  double xi = o.initial_step > 0 ? o.initial_step : 1.0 / SpectralNorm(vvt);
+  auto lipschitz = [&] { return 1.0 / SpectralNorm(vvt); };
+  internal::StepSearch step(o, lipschitz);
   Eigen::MatrixXd trial, trial_vvt, trial_q;
   for (int it = 1; it <= max_iter; ++it) {
-    if (o.step_rule == StepRule::kLipschitz) xi = 1.0 / SpectralNorm(vvt);
     // Line 1 gradient: (U V - X) V^T + 2 beta (U P W^T - Y) W P^T.
     Eigen::MatrixXd grad = uvvt - xvt;
     if (ctx.class_on) grad += 2 * terms.beta * (uq - ywp);
-    double accepted = 0;
-    ExtendedObjective cu = c;
-    int passes = 0;
-    for (int h = 0; h <= o.max_step_halvings; ++h) {
-      ++passes;
+    // Lines 1-3 with the step rule of step_search.h.
+    ExtendedObjective cu = c, tried = c;
+    const internal::StepOutcome line1 = step.Search(c.total(), lipschitz, [&](double xi) {
       trial = (U - xi * grad).cwiseMax(0.0);
       NormalizeRowsCm(&trial);
-      const ExtendedObjective t = objective(trial, &trial_vvt, &trial_q);
-      if (t.total() <= c.total()) {
-        accepted = xi;
-        cu = t;
-        break;
-      }
-      xi *= 0.5;
-    }
-    if (accepted > 0) {
+      tried = objective(trial, &trial_vvt, &trial_q);
+      return tried.total();
+    });
+    if (line1.accepted()) {  // the last trial is the accepted U'
+      cu = tried;
       U.swap(trial);
       uvvt.swap(trial_vvt);
       uq.swap(trial_q);
-      xi *= o.step_growth;
-    } else {
-      xi = o.initial_step > 0 ? o.initial_step : 1.0 / SpectralNorm(vvt);
     }
     // Line 4.
     ExtendedObjective cv = cu;
@@ -239,7 +231,7 @@ absl::StatusOr<Summary> SparseCodeExtended(const Eigen::MatrixXd& X, const Exten
     }
     const double prev = c.total();
     c = cv;
-    IterationRecord rec{it, c.total(), c.reconstruction, c.sparsity, accepted, passes};
+    IterationRecord rec{it, c.total(), c.reconstruction, c.sparsity, line1.step, line1.passes};
     summary.history.push_back(rec);
     summary.iterations = it;
     summary.final_objective = c.total();
@@ -349,32 +341,22 @@ absl::StatusOr<Summary> SparseCodeAligned(const std::vector<Eigen::MatrixXd>& X,
     for (const auto& g : st.vvt) m = std::max(m, SpectralNorm(g));
     return 1.0 / (m * std::max(1, C));
   };
-  double xi = o.initial_step > 0 ? o.initial_step : lipschitz();
+  internal::StepSearch step(o, lipschitz);
   for (int it = 1; it <= o.max_iter; ++it) {
-    if (o.step_rule == StepRule::kLipschitz) xi = lipschitz();
     const Eigen::MatrixXd grad = au - st.b;
-    double accepted = 0;
-    int passes = 0;
-    double recon_u = recon;
-    const double sp = sparsity();
-    for (int h = 0; h <= o.max_step_halvings; ++h) {
-      ++passes;
+    const double sp = sparsity();  // V is fixed in lines 1-3
+    // Lines 1-3 with the step rule of step_search.h.
+    double recon_u = recon, recon_tried = recon;
+    const internal::StepOutcome line1 = step.Search(c_total, lipschitz, [&](double xi) {
       trial = (U - xi * grad).cwiseMax(0.0);
       NormalizeRowsCm(&trial);
-      const double r_trial = quad(trial, &au_trial);
-      if (r_trial + sp <= c_total) {
-        accepted = xi;
-        recon_u = r_trial;
-        break;
-      }
-      xi *= 0.5;
-    }
-    if (accepted > 0) {
+      recon_tried = quad(trial, &au_trial);
+      return recon_tried + sp;
+    });
+    if (line1.accepted()) {  // the last trial is the accepted U'
+      recon_u = recon_tried;
       U.swap(trial);
       au.swap(au_trial);
-      xi *= o.step_growth;
-    } else {
-      xi = o.initial_step > 0 ? o.initial_step : lipschitz();
     }
     // Line 4 for every V_c on the rows it appears in; kept only if C drops.
     std::vector<Eigen::MatrixXd> v_old = *v;
@@ -398,7 +380,7 @@ absl::StatusOr<Summary> SparseCodeAligned(const std::vector<Eigen::MatrixXd>& X,
     const double prev = c_total;
     recon = recon_v;
     c_total = total;
-    IterationRecord rec{it, c_total, recon, c_total - recon, accepted, passes};
+    IterationRecord rec{it, c_total, recon, c_total - recon, line1.step, line1.passes};
     summary.history.push_back(rec);
     summary.iterations = it;
     summary.final_objective = c_total;

@@ -8,8 +8,11 @@
 //
 // Each iteration:
 //   1. U' = U - xi G,  G = (U V - X) V^T + 2 beta (U P W^T - Y) W P^T
-//   2-3. negatives of U' set to 0, rows rescaled to unit norm; the step is
-//        halved and retried while C(U', V) > C(U, V) (Hoyer's rule, as paper);
+//   2-3. negatives of U' set to 0, rows rescaled to unit norm; xi is chosen
+//        by the step rule of Algorithm 1 (StepSearch, step_search.h, shared
+//        with sparse_coding.cc): halved and retried while C(U', V) > C(U, V),
+//        grown after a first-try accept up to the step_cap_fraction cap, so
+//        step_rule and every step_* option act here as in paper mode;
 //   4. V = V .* (U^T X + gamma V_prior) ./ (U^T U V + alpha + gamma V)
 //      (the Lee-Seung auxiliary-function update of the extended V terms;
 //      skipped if rounding makes it raise C);
@@ -26,7 +29,8 @@
 // stacked matrix: per row the gradient is u_r A_r - b_r with
 // A_r = sum_{c in P(r)} V_c V_c^T and b_r = sum_{c in P(r)} x V_c^T, and C
 // follows from the same quadratic form, so an iteration costs
-// O(#rows |P| k d) rather than O(#rows C d k) dense products.
+// O(#rows |P| k d) rather than O(#rows C d k) dense products. Its step rule is
+// the same StepSearch; the Lipschitz step is 1 / (C max_c ||V_c V_c^T||_2).
 //
 // Thread-safety: reentrant; concurrent calls must not share outputs.
 #pragma once

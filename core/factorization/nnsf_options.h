@@ -21,9 +21,10 @@
 
 namespace toonstyle::nnsf {
 
-// How the projected-gradient step xi of Algorithm 1 line 1 is chosen.
+// How the projected-gradient step xi of Algorithm 1 line 1 is chosen, in
+// every mode (one implementation: step_search.h).
 enum class StepRule {
-  kAdaptive,   // Hoyer 2002: grow by step_growth after a decrease (capped, see step_cap_fraction), halve and retry after an increase
+  kAdaptive,   // Hoyer 2002: grow by step_growth after a first-try decrease (capped, see step_cap_fraction), halve and retry after an increase
   kLipschitz,  // xi = 1 / ||V V^T||_2 each iteration (still halved and retried on an increase)
 };
 
@@ -90,7 +91,7 @@ struct NnsfOptions {
   // First xi of the adaptive rule; 0 means 1 / ||V V^T||_2 of the initial V,
   // which is scale-free (the step is relative to the curvature in U).
   double initial_step = 0.0;
-  // Factor the adaptive step grows by after an accepted step.
+  // Factor the adaptive step grows by after a step accepted at the first try.
   double step_growth = 1.2;
   // Adaptive rule: once a step raised C, growth stops at this fraction of the
   // last such step (each rejection costs a whole extra pass over X); 0 = plain Hoyer.

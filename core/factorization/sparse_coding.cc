@@ -13,9 +13,11 @@
 // pass over X (row_pass.h). C(U', V) then follows from the trace identity
 //   ||X - U V||^2 = ||X||^2 - 2 <U^T X, V> + <U^T U, V V^T>,
 // which decides whether the step is accepted: an increase halves xi and
-// redoes lines 1-3 (Hoyer's rule), so the recorded C never increases. Line 4
-// is monotone for fixed U (Lee & Seung's auxiliary function); it is skipped
-// should rounding make it not decrease the computed C.
+// redoes lines 1-3 (Hoyer's rule), so the recorded C never increases. The
+// step rule (halving, capped growth, the Lipschitz reset) is StepSearch
+// (step_search.h), shared with the loops of extended.cc. Line 4 is monotone
+// for fixed U (Lee & Seung's auxiliary function); it is skipped should
+// rounding make it not decrease the computed C.
 #include "core/factorization/sparse_coding.h"
 
 #include <chrono>
@@ -30,6 +32,7 @@
 
 #include "core/factorization/init.h"
 #include "core/factorization/row_pass.h"
+#include "core/factorization/step_search.h"
 
 namespace toonstyle::nnsf {
 namespace {
@@ -93,46 +96,23 @@ Summary RunAlgorithm1(const PackedMatrix& x, const NnsfOptions& o, const RunSpec
   pass(*u, -1, &current);
   Terms c = Objective(x, current, *v, vvt, o.alpha);
   summary.initial_objective = summary.final_objective = c.total();
-  double xi = o.initial_step > 0 ? o.initial_step : 1.0 / SpectralNorm(vvt);
-  double xi_rejected = 0;  // adaptive rule: the last step that raised C (0 = none yet)
+  auto lipschitz = [&] { return 1.0 / SpectralNorm(vvt); };
+  internal::StepSearch step(o, lipschitz);
   summary.termination = TerminationType::kMaxIterations;
   summary.message = absl::StrCat("reached max_iter = ", spec.max_iter);
   for (int it = 1; it <= spec.max_iter; ++it) {
-    if (o.step_rule == StepRule::kLipschitz) xi = 1.0 / SpectralNorm(vvt);
-    // Lines 1-3, with the step halved until C(U', V) <= C(U, V).
-    const double xi0 = xi;
-    double accepted = 0;
-    int halvings = 0;
-    Terms cu = c;
-    double rejected = 0;  // the smallest step tried that raised C
-    for (; halvings <= o.max_step_halvings; ++halvings) {
+    // Lines 1-3, with the step halved until C(U', V) <= C(U, V) (step_search.h).
+    Terms cu = c, tried = c;
+    const internal::StepOutcome line1 = step.Search(c.total(), lipschitz, [&](double xi) {
       pass(*u, xi, &trial);
-      const Terms t = Objective(x, trial, *v, vvt, o.alpha);
-      if (t.total() <= c.total()) {
-        accepted = xi;
-        cu = t;
-        break;
-      }
-      rejected = xi;
-      xi *= 0.5;
-    }
-    if (accepted > 0 && rejected > 0) xi_rejected = rejected;  // not after a total failure
-    if (accepted > 0) {
+      tried = Objective(x, trial, *v, vvt, o.alpha);
+      return tried.total();
+    });
+    if (line1.accepted()) {  // the last trial is the accepted U'
+      cu = tried;
       std::swap(*u, u_new);
       std::swap(current, trial);
     }  // else U stays; `current` still holds U^T X, U^T U, which V does not change
-    if (accepted > 0 && halvings == 0) {
-      double next = xi * o.step_growth;  // accepted at the first try: grow (Hoyer)
-      // ...but not back up to a step that just failed: on the bench data the
-      // plain rule is rejected every ~4th iteration, a whole extra pass each.
-      // The cap creeps up so that xi is not held down for good as V changes.
-      if (xi_rejected > 0 && o.step_cap_fraction > 0) {
-        xi_rejected *= o.step_cap_relax;
-        next = std::min(next, std::max(xi, o.step_cap_fraction * xi_rejected));
-      }
-      xi = next;
-    }
-    if (!(accepted > 0)) xi = xi0;  // no step helped; line 4 may still make progress
     Terms next = cu;
     if (spec.update_v) {
       // Line 4: V = V .* (U^T X) ./ (U^T U V + alpha).
@@ -153,8 +133,8 @@ Summary RunAlgorithm1(const PackedMatrix& x, const NnsfOptions& o, const RunSpec
       summary.message = absl::StrCat("objective became non-finite at iteration ", it);
       break;
     }
-    const IterationRecord rec{it,       next.total(), next.reconstruction, next.sparsity,
-                              accepted, std::min(halvings, o.max_step_halvings) + 1};
+    const IterationRecord rec{it,         next.total(), next.reconstruction, next.sparsity,
+                              line1.step, line1.passes};
     summary.history.push_back(rec);
     summary.iterations = it;
     const double decrease = (c.total() - next.total()) / std::max(std::abs(c.total()), 1e-300);

@@ -1,7 +1,7 @@
 // Tests of the extended Algorithm 1 (extended.h): the plain loop on a
 // planted low-rank problem, the objective against a direct computation, the
-// proximity and class terms, input validation and reproducibility; the
-// aligned (coupled dictionaries) loop; and TrainNnsf in the modes beyond the
+// proximity and class terms, input validation and reproducibility, the
+// capped step growth; the aligned (coupled dictionaries) loop; and TrainNnsf in the modes beyond the
 // paper (nnsf.h), with the options that belong to them (nnsf_options.h).
 #include "core/factorization/extended.h"
 
@@ -10,6 +10,7 @@
 #include <numeric>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -405,6 +406,82 @@ TEST(SparseCodeExtended, EncodingKeepsVFixed) {
   EXPECT_FALSE(SparseCodeExtended(p.X, ExtendedTerms{}, o, &empty, {}, "encode", false).ok());
 }
 
+// NnsfOptions::step_cap_fraction / step_cap_relax act in these loops too (they
+// share StepSearch with sparse_coding.cc; copies of the loop once ignored
+// them): with the cap, fewer trial steps are rejected than with plain Hoyer,
+// and the objective still never rises (except at a class refresh).
+int SummedPasses(const Summary& s) {
+  int passes = 0;
+  for (const IterationRecord& r : s.history) passes += r.passes;
+  return passes;
+}
+
+std::vector<double> AcceptedSteps(const Summary& s) {
+  std::vector<double> steps;
+  for (const IterationRecord& r : s.history) steps.push_back(r.step);
+  return steps;
+}
+
+constexpr int kCapIterations = 80;
+
+NnsfOptions CapOptions(double cap_fraction, double cap_relax) {
+  NnsfOptions o;
+  o.rank = 8;
+  o.max_iter = kCapIterations;
+  o.tol = 0;
+  o.step_cap_fraction = cap_fraction;
+  o.step_cap_relax = cap_relax;
+  return o;
+}
+
+TEST(SparseCodeExtended, StepCapRejectsFewerStepsThanPlainHoyerInEveryMode) {
+  const testing::Planted p = testing::MakePlanted(300, 8, 20, 3);
+  std::mt19937_64 rng(103);
+  const Eigen::MatrixXd x = p.X + Uniform(300, 20, &rng, 0, 0.1);
+  const Eigen::MatrixXd prior = Uniform(8, 20, &rng);
+  const Eigen::VectorXi labels = AlternatingLabels(300, 2, 5);
+  ExtendedTerms proximal, coupled;
+  proximal.v_prior = &prior;
+  proximal.gamma = 0.5;
+  coupled.labels = &labels;
+  coupled.num_classes = 2;
+  coupled.beta = 1;
+  const NnsfOptions defaults;
+  for (const auto& [name, t] : {std::pair<const char*, ExtendedTerms>{"plain", ExtendedTerms{}},
+                                {"proximal", proximal},
+                                {"coupled", coupled}}) {
+    SCOPED_TRACE(name);
+    auto run = [&](double cap_fraction, double cap_relax) {
+      Factors f;
+      absl::StatusOr<Summary> s =
+          SparseCodeExtended(x, t, CapOptions(cap_fraction, cap_relax), &f);
+      EXPECT_TRUE(s.ok()) << s.status();
+      if (!s.ok()) return Summary{};
+      EXPECT_EQ(s->iterations, kCapIterations);
+      double prev = s->initial_objective;
+      for (const IterationRecord& r : s->history) {
+        EXPECT_GE(r.passes, 1);
+        if (t.labels == nullptr || r.iteration % t.class_refresh != 0) {
+          EXPECT_TRUE(NonIncreasing(prev, r.objective))
+              << "iteration " << r.iteration << ": " << prev << " -> " << r.objective;
+        }
+        prev = r.objective;
+      }
+      return *s;
+    };
+    const Summary capped = run(defaults.step_cap_fraction, defaults.step_cap_relax);
+    const Summary plain = run(0, defaults.step_cap_relax);
+    // Measured: 87-88 passes capped, 96 plain (80 iterations).
+    EXPECT_GT(SummedPasses(plain), kCapIterations) << "plain Hoyer should reject some steps here";
+    EXPECT_LT(SummedPasses(capped), SummedPasses(plain))
+        << "capped " << SummedPasses(capped) << ", plain " << SummedPasses(plain);
+    EXPECT_LT(capped.final_objective, 1.1 * plain.final_objective)
+        << "the cap must not slow the descent much";
+    // step_cap_relax moves the cap, hence the accepted steps.
+    EXPECT_NE(AcceptedSteps(run(defaults.step_cap_fraction, 1.2)), AcceptedSteps(capped));
+  }
+}
+
 // Two characters whose frames are X_c = U V_c with one U on aligned rows:
 // character 0 has a frame for every row (in order), character 1 for the first
 // 40 rows (in a shuffled order) plus a few frames no row uses.
@@ -505,6 +582,44 @@ TEST(SparseCodeAligned, RecoversPlantedStylesFromRoughCodes) {
   // Codes are unit rows as planted, so V_c is identified: it is V0_c.
   for (int c = 0; c < 2; ++c)
     EXPECT_LT((v[c] - p.V0[c]).norm() / p.V0[c].norm(), 0.05) << "character " << c;
+}
+
+TEST(SparseCodeAligned, StepCapRejectsFewerStepsThanPlainHoyer) {
+  // Two characters with the planted codes, character 1 on 3 rows in 4.
+  const testing::Planted p = testing::MakePlanted(300, 8, 20, 3);
+  std::mt19937_64 rng(203);
+  const Eigen::MatrixXd style = Uniform(8, 20, &rng, 0.6, 1.4);
+  const std::vector<Eigen::MatrixXd> x = {
+      p.X + Uniform(300, 20, &rng, 0, 0.1),
+      p.U0 * (p.V0.array() * style.array()).matrix() + Uniform(300, 20, &rng, 0, 0.1)};
+  Eigen::MatrixXi rows(300, 2);
+  for (int r = 0; r < 300; ++r) {
+    rows(r, 0) = r;
+    rows(r, 1) = r % 4 == 0 ? -1 : r;
+  }
+  const Eigen::MatrixXd u0 = Uniform(300, 8, &rng);
+  const std::vector<Eigen::MatrixXd> v0 = {Uniform(8, 20, &rng), Uniform(8, 20, &rng)};
+  auto run = [&](double cap_fraction, double cap_relax) {
+    Eigen::MatrixXd u = u0;
+    std::vector<Eigen::MatrixXd> v = v0;
+    absl::StatusOr<Summary> s =
+        SparseCodeAligned(x, rows, CapOptions(cap_fraction, cap_relax), &u, &v);
+    EXPECT_TRUE(s.ok()) << s.status();
+    if (!s.ok()) return Summary{};
+    EXPECT_EQ(s->iterations, kCapIterations);
+    ExpectMonotone(*s);
+    return *s;
+  };
+  const NnsfOptions defaults;
+  const Summary capped = run(defaults.step_cap_fraction, defaults.step_cap_relax);
+  const Summary plain = run(0, defaults.step_cap_relax);
+  // Measured: 87 passes capped, 95 plain (80 iterations).
+  EXPECT_GT(SummedPasses(plain), kCapIterations) << "plain Hoyer should reject some steps here";
+  EXPECT_LT(SummedPasses(capped), SummedPasses(plain))
+      << "capped " << SummedPasses(capped) << ", plain " << SummedPasses(plain);
+  EXPECT_LT(capped.final_objective, 1.1 * plain.final_objective)
+      << "the cap must not slow the descent much";
+  EXPECT_NE(AcceptedSteps(run(defaults.step_cap_fraction, 1.2)), AcceptedSteps(capped));
 }
 
 TEST(SparseCodeAligned, RejectsInconsistentShapes) {
