@@ -8,6 +8,14 @@
 // hip from the ankle; pelvis = the lowest common ancestor of the hips
 // (the joint the legs hang from), thorax = that of the shoulders (the joint
 // the clavicles hang from).
+//
+// Many rigs carry zero-length connectors (CMU: LHipJoint, LowerBack, Neck,
+// LeftShoulder), so a named joint can sit where another key point already
+// is. No key point may coincide with its parent key point in kJointParents
+// (a zero-length bone breaks every later length estimate): the neck moves
+// down toward the head to the first joint at a new position (CMU Neck ->
+// Neck1), head/neck/spine fall back to midpoints, and whatever still
+// coincides is an error naming the key point (CheckBones).
 #include "core/io/bvh_import.h"
 
 #include <Eigen/Geometry>
@@ -108,6 +116,15 @@ bool IsAncestor(const BvhSkeleton& sk, int anc, int j) {
   return false;
 }
 
+// Two joints coincide when closer than this fraction of the frame-0
+// bounding-box diagonal (0.2 mm on a 2 m box; far below any real bone).
+constexpr double kCoincideFraction = 1e-4;
+
+Eigen::Vector3d At(const Eigen::Matrix3Xd& pose, const KeyPointSource& s) {
+  return s.b < 0 ? Eigen::Vector3d(pose.col(s.a))
+                 : Eigen::Vector3d(0.5 * (pose.col(s.a) + pose.col(s.b)));
+}
+
 class Mapper {
  public:
   Mapper(const BvhClip& clip, const std::map<std::string, std::string>& map,
@@ -117,7 +134,7 @@ class Mapper {
     const double diag = pose_.cols() > 0
         ? (pose_.rowwise().maxCoeff() - pose_.rowwise().minCoeff()).norm()
         : 1.0;
-    eps_ = 1e-6 * std::max(diag, 1e-9);
+    eps_ = kCoincideFraction * std::max(diag, 1e-9);
   }
 
   absl::StatusOr<std::vector<KeyPointSource>> Run() {
@@ -159,7 +176,10 @@ class Mapper {
         !s.ok()) {
       return s;
     }
-    if (absl::Status s = HeadNeckSpine(); !s.ok()) return s;
+    if (absl::Status s = Head(); !s.ok()) return s;
+    Neck();
+    if (absl::Status s = Spine(); !s.ok()) return s;
+    if (absl::Status s = CheckBones(); !s.ok()) return s;
     return out_;
   }
 
@@ -173,8 +193,23 @@ class Mapper {
   }
   void Set(Joint kp, int j) { out_[Index(kp)] = {j, -1, sk_.names[j]}; }
   int Get(Joint kp) const { return out_[Index(kp)].a; }
+  // Positions are frame 0's (the rest pose if there is no frame): for
+  // rotation-only rigs both agree, and rigs with position channels on every
+  // joint (Bandai-1) are only right in a real frame.
   bool Same(int a, int b) const {
     return (pose_.col(a) - pose_.col(b)).norm() <= eps_;
+  }
+  bool SameKp(Joint a, Joint b) const {
+    return (At(pose_, out_[Index(a)]) - At(pose_, out_[Index(b)])).norm() <=
+           eps_;
+  }
+  std::string_view Name(Joint kp) const { return kJointNames[Index(kp)]; }
+  const std::string& Desc(Joint kp) const {
+    return out_[Index(kp)].description;
+  }
+  void SetMidpoint(Joint kp, Joint a, Joint b) {
+    out_[Index(kp)] = {Get(a), Get(b),
+                       Cat("midpoint(", Name(a), ", ", Name(b), ")")};
   }
   // Nearest ancestor of j at a different position (skips zero-length
   // connector joints such as CMU's LHipJoint), or -1.
@@ -186,8 +221,13 @@ class Mapper {
   }
   absl::Status NotFound(Joint kp, std::string_view why) const {
     return absl::NotFoundError(Cat(
-        clip_.name, ": cannot place key point '", kJointNames[Index(kp)],
-        "': ", why, "; set joint_map[\"", kJointNames[Index(kp)], "\"]"));
+        clip_.name, ": cannot place key point '", Name(kp), "': ", why,
+        "; set joint_map[\"", Name(kp), "\"]"));
+  }
+  absl::Status Coincides(Joint kp, Joint other) const {
+    return NotFound(kp, Cat("'", Desc(kp), "' is at the position of ",
+                            Name(other), " '", Desc(other),
+                            "' on frame 0 (a zero-length bone)"));
   }
 
   // The shallowest non-end-site joint on `side` whose base name is one of
@@ -238,11 +278,13 @@ class Mapper {
                                      "' share no ancestor"));
   }
 
-  absl::Status HeadNeckSpine() {
-    const int pelvis = Get(Joint::kPelvis), thorax = Get(Joint::kThorax);
+  // head = the joint named head, moved to its End Site when that has a
+  // non-zero offset (top of the head); it must not sit on the thorax.
+  absl::Status Head() {
     if (!Override(Joint::kHead)) {
       const int head = FindNamed(Side::kNone, {"head"});
       if (head < 0) return NotFound(Joint::kHead, "no joint named 'head'");
+      named_head_ = head;
       Set(Joint::kHead, head);
       for (int j = head + 1; j < sk_.num_joints(); ++j) {
         if (sk_.parents[j] == head && sk_.is_end_site[j] && !Same(j, head)) {
@@ -251,19 +293,62 @@ class Mapper {
         }
       }
     }
-    if (!Override(Joint::kNeck)) {
-      const int neck = FindNamed(Side::kNone, {"neck"});
-      if (neck >= 0) {
-        Set(Joint::kNeck, neck);
-      } else {
-        out_[Index(Joint::kNeck)] = {thorax, Get(Joint::kHead),
-                                     "midpoint(thorax, head)"};
-        warnings_->push_back(Cat(
-            clip_.name, ": no 'neck' joint; neck = midpoint(thorax, head)"));
-      }
+    if (SameKp(Joint::kHead, Joint::kThorax)) {
+      return Coincides(Joint::kHead, Joint::kThorax);
     }
+    return absl::OkStatus();
+  }
+
+  // neck = the joint named neck, or, if that coincides with the thorax or
+  // the head, the first joint below it toward the head (above the joint
+  // named head) at a position distinct from both (CMU Neck -> Neck1); else
+  // midpoint(thorax, head). Head and thorax are distinct (Head()), so the
+  // midpoint is too.
+  void Neck() {
+    if (Override(Joint::kNeck)) return;
+    const int thorax = Get(Joint::kThorax), head = Get(Joint::kHead);
+    const int neck = FindNamed(Side::kNone, {"neck"});
+    if (neck < 0) {
+      SetMidpoint(Joint::kNeck, Joint::kThorax, Joint::kHead);
+      warnings_->push_back(Cat(
+          clip_.name, ": no 'neck' joint; neck = midpoint(thorax, head)"));
+      return;
+    }
+    // Joints from the neck down to (not including) the head key point.
+    std::vector<int> path;
+    for (int p = sk_.parents[head]; p >= 0; p = sk_.parents[p]) {
+      path.push_back(p);
+      if (p == neck) break;
+    }
+    if (path.empty() || path.back() != neck) path = {neck};  // not above head
+    for (auto it = path.rbegin(); it != path.rend(); ++it) {
+      const int j = *it;
+      if (j == named_head_ || j == thorax || IsAncestor(sk_, j, thorax) ||
+          Same(j, thorax) || Same(j, head)) {
+        continue;
+      }
+      Set(Joint::kNeck, j);
+      return;
+    }
+    const std::string_view where =
+        Same(neck, thorax) ? "at the thorax"
+        : Same(neck, head) ? "at the head"
+                           : "not between thorax and head";
+    SetMidpoint(Joint::kNeck, Joint::kThorax, Joint::kHead);
+    warnings_->push_back(Cat(
+        clip_.name, ": joint '", sk_.names[neck], "' is ", where,
+        " and no joint toward the head is elsewhere; neck = "
+        "midpoint(thorax, head)"));
+  }
+
+  // spine = the joint strictly between pelvis and thorax closest to their
+  // midpoint, at neither's position; else their midpoint.
+  absl::Status Spine() {
     if (Override(Joint::kSpine)) return absl::OkStatus();
-    // The joint strictly between pelvis and thorax nearest their midpoint.
+    if (SameKp(Joint::kThorax, Joint::kPelvis)) {
+      return Coincides(Joint::kThorax, Joint::kPelvis);
+    }
+    const int pelvis = Get(Joint::kPelvis), thorax = Get(Joint::kThorax);
     const Eigen::Vector3d mid = 0.5 * (pose_.col(pelvis) + pose_.col(thorax));
     int best = -1;
     if (IsAncestor(sk_, pelvis, thorax)) {
@@ -279,10 +364,22 @@ class Mapper {
     if (best >= 0) {
       Set(Joint::kSpine, best);
     } else {
-      out_[Index(Joint::kSpine)] = {pelvis, thorax, "midpoint(pelvis, thorax)"};
+      SetMidpoint(Joint::kSpine, Joint::kPelvis, Joint::kThorax);
       warnings_->push_back(Cat(
           clip_.name,
           ": no joint between pelvis and thorax; spine = their midpoint"));
+    }
+    return absl::OkStatus();
+  }
+
+  // Every bone of the 17-point tree must have a length on frame 0; the
+  // rules above guarantee it for their own choices, this catches the rest
+  // (limbs hanging at the trunk joint, joint_map overrides).
+  absl::Status CheckBones() const {
+    for (int k = 1; k < kNumJoints; ++k) {
+      const auto kp = static_cast<Joint>(k);
+      const auto parent = static_cast<Joint>(kJointParents[k]);
+      if (SameKp(kp, parent)) return Coincides(kp, parent);
     }
     return absl::OkStatus();
   }
@@ -293,13 +390,9 @@ class Mapper {
   std::vector<std::string>* warnings_;
   Eigen::Matrix3Xd pose_;
   double eps_ = 0;
+  int named_head_ = -1;  // the joint named head, -1 if head was overridden
   std::vector<KeyPointSource> out_;
 };
-
-Eigen::Vector3d At(const Eigen::Matrix3Xd& pose, const KeyPointSource& s) {
-  return s.b < 0 ? Eigen::Vector3d(pose.col(s.a))
-                 : Eigen::Vector3d(0.5 * (pose.col(s.a) + pose.col(s.b)));
-}
 
 // Z-up to Y-up as a proper rotation (x, y, z) -> (x, z, -y), so a Z-up
 // character facing -Y ends up facing +Z.

@@ -68,7 +68,9 @@ struct KeyPointSource {
 
 // Resolves the mapping without projecting (exposed for tools and tests).
 // Errors: an override naming an unknown key point or BVH joint, or a key
-// point that neither the rules nor the overrides can place.
+// point that neither the rules nor the overrides can place away from its
+// parent key point (NotFound, naming the key point; no bone of the 17-point
+// tree is ever zero on frame 0).
 absl::StatusOr<std::vector<KeyPointSource>> MapBvhJoints(
     const BvhClip& clip, const std::map<std::string, std::string>& joint_map,
     std::vector<std::string>* warnings);

@@ -5,5 +5,6 @@ toonstyle_add_test(toonstyle_io_test
     keypoints_test.cc
     char_cfg_test.cc
     rig_clip_test.cc
+    bvh_import_rigs_test.cc
   DEPS
     toonstyle::io)
