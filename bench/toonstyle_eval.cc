@@ -1,6 +1,6 @@
 // toonstyle-eval: the style-translation evaluation of evaluation.md on a
 // folder of BVH clips named <prefix>_<content>_<style>_<take>.bvh
-// (core/protocol/translation_eval.h has the protocol and every metric).
+// (core/harness/translation_eval.h has the protocol and every metric).
 //
 // Usage: toonstyle-eval --data DIR [--out DIR] [--quick] [--methods a,b,..]
 //          [--ranks 1,2,..] [--table_rank K] [--source_style NAME]
@@ -23,9 +23,9 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
-#include "core/protocol/methods.h"
-#include "core/protocol/report.h"
-#include "core/protocol/translation_eval.h"
+#include "core/harness/methods.h"
+#include "core/harness/report.h"
+#include "core/harness/translation_eval.h"
 #include "core/store/npy.h"
 
 namespace {
@@ -87,15 +87,15 @@ int Fail(const std::string& msg) {
 
 int main(int argc, char** argv) {
   std::string data_dir, out_dir = "eval_out", export_dir;
-  std::vector<std::string> methods = protocol::AllMethodNames();
+  std::vector<std::string> methods = harness::AllMethodNames();
   std::vector<int> ranks = {1, 2, 4, 8, 16, 34};
   bool ranks_given = false, quick = false;
   int table_rank = 16;
-  protocol::EvalOptions eo;
-  protocol::LoadOptions lo;
+  harness::EvalOptions eo;
+  harness::LoadOptions lo;
   lo.camera.azimuth_deg = 45;
   lo.camera.relative_to_facing = true;
-  protocol::MethodParams params;
+  harness::MethodParams params;
   int max_folds = -1, max_iter = -1, pooled_iter = -1, encode_iter = -1, sweep_folds = 14;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
     std::string v;
     bool ok = true;
     if (a == "--help" || a == "-h") {
-      std::printf(kUsage, absl::StrJoin(protocol::AllMethodNames(), ",").c_str());
+      std::printf(kUsage, absl::StrJoin(harness::AllMethodNames(), ",").c_str());
       return 0;
     } else if (a == "--quick") {
       quick = true;
@@ -191,13 +191,13 @@ int main(int argc, char** argv) {
   std::string error;
   if (!params.nnsf.IsValid(&error)) return Fail(error);
 
-  absl::StatusOr<std::vector<protocol::MethodSpec>> specs = protocol::MakeMethods(methods, params);
+  absl::StatusOr<std::vector<harness::MethodSpec>> specs = harness::MakeMethods(methods, params);
   if (!specs.ok()) return Fail(std::string(specs.status().message()));
   for (int k : ranks) {
     if (k < 1 || k > 1000) return Fail(absl::StrCat("--ranks: rank ", k, " outside [1, 1000]"));
   }
   auto log = [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); };
-  absl::StatusOr<protocol::EvalDataset> data = protocol::LoadBvhFolder(data_dir, lo, log);
+  absl::StatusOr<harness::EvalDataset> data = harness::LoadBvhFolder(data_dir, lo, log);
   if (!data.ok()) return Fail(std::string(data.status().message()));
   for (const auto& w : data->warnings) log(absl::StrCat("warning: ", w));
   if (!export_dir.empty()) {
@@ -222,11 +222,11 @@ int main(int argc, char** argv) {
     if (!f.flush()) return Fail(absl::StrCat("cannot write ", export_dir, "/index.csv"));
     log(absl::StrCat("exported ", data->clips.size(), " clips to ", export_dir));
   }
-  absl::StatusOr<protocol::EvalReport> report = protocol::RunTranslationEval(*data, *specs, eo, log);
+  absl::StatusOr<harness::EvalReport> report = harness::RunTranslationEval(*data, *specs, eo, log);
   if (!report.ok()) return Fail(std::string(report.status().message()));
-  std::cout << protocol::FormatTable(*report, table_rank);
+  std::cout << harness::FormatTable(*report, table_rank);
   std::cout << absl::StrFormat("total %.1f s on %d threads\n", report->seconds, eo.threads);
-  if (absl::Status s = protocol::WriteReport(*report, table_rank, out_dir); !s.ok())
+  if (absl::Status s = harness::WriteReport(*report, table_rank, out_dir); !s.ok())
     return Fail(std::string(s.message()));
   log(absl::StrCat("wrote ", out_dir, "/results.csv, per_style.csv, metrics_vs_rank.png, style_bars.png"));
   return 0;

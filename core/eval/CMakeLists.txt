@@ -1,4 +1,6 @@
+# toonstyle::eval: judges and metrics of the evaluations (classifiers, clip
+# descriptors, Frechet distance, ...). Never linked by the services.
 toonstyle_add_library(eval
-  SOURCES dtw.cc knn.cc lda.cc clip_features.cc rivals.cc
-  PUBLIC_DEPS toonstyle::skeleton Eigen3::Eigen absl::status absl::statusor
+  SOURCES knn.cc lda.cc clip_features.cc
+  PUBLIC_DEPS toonstyle::skeleton toonstyle::motion Eigen3::Eigen absl::status absl::statusor
   PRIVATE_DEPS absl::strings absl::str_format)

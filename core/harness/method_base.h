@@ -7,9 +7,9 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_format.h"
-#include "core/eval/rivals.h"
+#include "core/harness/rivals.h"
 
-namespace toonstyle::eval::internal {
+namespace toonstyle::harness::internal {
 
 // Shared bookkeeping: label ranges, the trained flag and input checks.
 class RivalBase : public TranslationMethod {
@@ -79,4 +79,4 @@ class RivalBase : public TranslationMethod {
 };
 
 
-}  // namespace toonstyle::eval::internal
+}  // namespace toonstyle::harness::internal

@@ -1,16 +1,16 @@
 // Method registry of the evaluation (methods.h).
-#include "core/protocol/methods.h"
+#include "core/harness/methods.h"
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_split.h"
-#include "core/eval/rivals.h"
-#include "core/style/eval_methods.h"
+#include "core/harness/rivals.h"
+#include "core/harness/nnsf_methods.h"
 #include "core/style/style_model.h"
 
-namespace toonstyle::protocol {
+namespace toonstyle::harness {
 
 std::vector<std::string> AllMethodNames() {
   return {"copy",          "mean_offset",   "affine",      "bilinear",
@@ -90,16 +90,16 @@ absl::StatusOr<std::vector<MethodSpec>> MakeMethods(const std::vector<std::strin
     MethodSpec spec;
     spec.name = n;
     if (n == "copy") {
-      spec.make = [](int) { return eval::MakeCopy(); };
+      spec.make = [](int) { return MakeCopy(); };
     } else if (n == "mean_offset") {
-      spec.make = [](int) { return eval::MakeMeanOffset(); };
+      spec.make = [](int) { return MakeMeanOffset(); };
     } else if (n == "affine") {
       const double ridge = params.affine_ridge;
-      spec.make = [ridge](int) { return eval::MakeAffine(ridge); };
+      spec.make = [ridge](int) { return MakeAffine(ridge); };
     } else if (n == "bilinear") {
       spec.rank_dependent = true;
       const int t = params.bilinear_time_samples;
-      spec.make = [t](int k) { return eval::MakeBilinear(k, t); };
+      spec.make = [t](int k) { return MakeBilinear(k, t); };
     } else {
       absl::StatusOr<nnsf::NnsfOptions> o = NnsfOptionsFor(n, params.nnsf);
       if (!o.ok()) {
@@ -112,13 +112,13 @@ absl::StatusOr<std::vector<MethodSpec>> MakeMethods(const std::vector<std::strin
       const nnsf::NnsfOptions opts = *o;
       const bool independent = n == "nmf";
       spec.make = [opts, independent, n](int k) {
-        style::NnsfMethodOptions mo;
+        NnsfMethodOptions mo;
         mo.name = n;
         mo.nnsf = opts;
         mo.nnsf.rank = k;
         mo.nnsf.num_threads = 1;
         mo.independent = independent;
-        return style::MakeNnsfMethod(mo);
+        return MakeNnsfMethod(mo);
       };
     }
     out.push_back(std::move(spec));
@@ -126,4 +126,4 @@ absl::StatusOr<std::vector<MethodSpec>> MakeMethods(const std::vector<std::strin
   return out;
 }
 
-}  // namespace toonstyle::protocol
+}  // namespace toonstyle::harness

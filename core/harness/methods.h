@@ -1,6 +1,6 @@
 // The methods of the style-translation table by name (evaluation.md): the
-// rivals of core/eval/rivals.h, plain NMF, and NNSF in every mode, transfer
-// and timing option (core/style/eval_methods.h), built with shared
+// rivals of core/harness/rivals.h, plain NMF, and NNSF in every mode, transfer
+// and timing option (core/harness/nnsf_methods.h), built with shared
 // parameters so the CLI, the tests and the README use the same names.
 //
 //   copy            the source unchanged
@@ -25,9 +25,9 @@
 
 #include "absl/status/statusor.h"
 #include "core/factorization/nnsf_options.h"
-#include "core/protocol/translation_eval.h"
+#include "core/harness/translation_eval.h"
 
-namespace toonstyle::protocol {
+namespace toonstyle::harness {
 
 struct MethodParams {
   nnsf::NnsfOptions nnsf;  // shared NNSF parameters (alpha, beta, gamma, iterations, seed)
@@ -46,4 +46,4 @@ absl::StatusOr<std::vector<MethodSpec>> MakeMethods(const std::vector<std::strin
 absl::StatusOr<nnsf::NnsfOptions> NnsfOptionsFor(const std::string& name,
                                                     const nnsf::NnsfOptions& base);
 
-}  // namespace toonstyle::protocol
+}  // namespace toonstyle::harness

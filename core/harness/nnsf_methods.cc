@@ -1,5 +1,5 @@
 // NNSF methods for the evaluation (eval_methods.h).
-#include "core/style/eval_methods.h"
+#include "core/harness/nnsf_methods.h"
 
 #include <chrono>
 #include <cmath>
@@ -12,13 +12,22 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "core/eval/method_base.h"
+#include "core/harness/method_base.h"
 #include "core/factorization/sparse_coding.h"
 #include "core/style/factor_training.h"
 #include "core/style/style_model.h"
 
-namespace toonstyle::style {
+namespace toonstyle::harness {
 namespace {
+
+using style::FeatureClip;
+using style::FitMoments;
+using style::OptionsToJson;
+using style::StyleMoments;
+using style::TrainedFactors;
+using style::TrainFactors;
+using style::TranslatedFeatures;
+using style::TranslateFeatures;
 
 // What a training produces; shared (immutable) between methods whose
 // options differ only in how they translate.
@@ -34,7 +43,7 @@ struct Trained {
 using TrainedPtr = std::shared_ptr<const Trained>;
 
 // FNV-1a over the bytes of the training clips and labels.
-uint64_t Fingerprint(const std::vector<eval::LabeledClip>& clips, int num_styles, int num_contents) {
+uint64_t Fingerprint(const std::vector<LabeledClip>& clips, int num_styles, int num_contents) {
   uint64_t h = 1469598103934665603ull;
   auto mix = [&h](const void* p, size_t n) {
     const auto* b = static_cast<const unsigned char*>(p);
@@ -42,7 +51,7 @@ uint64_t Fingerprint(const std::vector<eval::LabeledClip>& clips, int num_styles
   };
   mix(&num_styles, sizeof num_styles);
   mix(&num_contents, sizeof num_contents);
-  for (const eval::LabeledClip& c : clips) {
+  for (const LabeledClip& c : clips) {
     const Eigen::Index r = c.frames.rows(), k = c.frames.cols();
     mix(&r, sizeof r);
     mix(&k, sizeof k);
@@ -113,7 +122,7 @@ class TrainingCache {
   std::list<std::pair<std::string, std::shared_future<absl::StatusOr<TrainedPtr>>>> entries_;
 };
 
-class NnsfMethod final : public eval::internal::RivalBase {
+class NnsfMethod final : public internal::RivalBase {
  public:
   explicit NnsfMethod(NnsfMethodOptions o) : o_(std::move(o)) {}
   std::string name() const override { return o_.name; }
@@ -124,7 +133,7 @@ class NnsfMethod final : public eval::internal::RivalBase {
     return o_.feature_map.Validate();
   }
 
-  absl::Status Fit(const std::vector<eval::LabeledClip>& clips, int num_styles,
+  absl::Status Fit(const std::vector<LabeledClip>& clips, int num_styles,
                    int num_contents) override {
     notes_.clear();
     const std::string key = absl::StrCat(Fingerprint(clips, num_styles, num_contents), "|",
@@ -140,7 +149,7 @@ class NnsfMethod final : public eval::internal::RivalBase {
     return absl::OkStatus();
   }
 
-  absl::StatusOr<Eigen::MatrixXd> Translate(const eval::LabeledClip& source,
+  absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,
                                             int target_style) const override {
     if (absl::Status s = CheckSource(source, target_style); !s.ok()) return s;
     const Trained& t = *trained_state_;
@@ -154,7 +163,7 @@ class NnsfMethod final : public eval::internal::RivalBase {
     return FromFeatures(o_.feature_map, r->X);
   }
 
-  absl::StatusOr<Eigen::MatrixXd> Codes(const eval::LabeledClip& clip) const override {
+  absl::StatusOr<Eigen::MatrixXd> Codes(const LabeledClip& clip) const override {
     if (!trained_) return absl::FailedPreconditionError(name() + ": not trained");
     const Trained& t = *trained_state_;
     if (clip.style < 0 || clip.style >= num_styles_ || t.character_of[clip.style] < 0)
@@ -182,14 +191,14 @@ class NnsfMethod final : public eval::internal::RivalBase {
     return f.cwiseMax(0.0);
   }
 
-  absl::StatusOr<TrainedPtr> TrainNew(const std::vector<eval::LabeledClip>& clips,
+  absl::StatusOr<TrainedPtr> TrainNew(const std::vector<LabeledClip>& clips,
                                       int num_styles, int num_contents) const {
     const auto start = std::chrono::steady_clock::now();
     auto out = std::make_shared<Trained>();
     std::vector<FeatureClip> fc;
     fc.reserve(clips.size());
     std::vector<int> seen(num_styles, 0);
-    for (const eval::LabeledClip& c : clips) {
+    for (const LabeledClip& c : clips) {
       fc.push_back({Features(c.frames, &out->clipped), c.style, c.content});
       ++seen[c.style];
     }
@@ -250,8 +259,8 @@ class NnsfMethod final : public eval::internal::RivalBase {
 
 }  // namespace
 
-std::unique_ptr<eval::TranslationMethod> MakeNnsfMethod(const NnsfMethodOptions& options) {
+std::unique_ptr<TranslationMethod> MakeNnsfMethod(const NnsfMethodOptions& options) {
   return std::make_unique<NnsfMethod>(options);
 }
 
-}  // namespace toonstyle::style
+}  // namespace toonstyle::harness

@@ -1,5 +1,5 @@
 // NNSF-based translation methods for the evaluation (evaluation.md "Style
-// translation"), on the same footing as the rivals of core/eval/rivals.h:
+// translation"), on the same footing as the rivals of core/harness/rivals.h:
 // template-space clips in, template-space clips out.
 //
 // A clip's template points p become features (p + offset) * scale with the
@@ -21,11 +21,11 @@
 #include <memory>
 #include <string>
 
-#include "core/eval/rivals.h"
+#include "core/harness/rivals.h"
 #include "core/factorization/nnsf_options.h"
 #include "core/skeleton/feature_map.h"
 
-namespace toonstyle::style {
+namespace toonstyle::harness {
 
 struct NnsfMethodOptions {
   std::string name = "nnsf";  // table name
@@ -34,6 +34,6 @@ struct NnsfMethodOptions {
   FeatureMap feature_map;
 };
 
-std::unique_ptr<eval::TranslationMethod> MakeNnsfMethod(const NnsfMethodOptions& options);
+std::unique_ptr<TranslationMethod> MakeNnsfMethod(const NnsfMethodOptions& options);
 
-}  // namespace toonstyle::style
+}  // namespace toonstyle::harness

@@ -1,5 +1,5 @@
 // Table, CSV and plots of an EvalReport (report.h).
-#include "core/protocol/report.h"
+#include "core/harness/report.h"
 
 #include <algorithm>
 #include <cmath>
@@ -14,7 +14,7 @@
 #include "absl/strings/str_format.h"
 #include "core/plot/plot.h"
 
-namespace toonstyle::protocol {
+namespace toonstyle::harness {
 namespace {
 
 std::string Num(double v, const char* fmt = "%.3f") {
@@ -192,4 +192,4 @@ absl::Status WriteReport(const EvalReport& report, int table_rank, const std::st
   return absl::OkStatus();
 }
 
-}  // namespace toonstyle::protocol
+}  // namespace toonstyle::harness

@@ -14,9 +14,9 @@
 #include <string>
 
 #include "absl/status/status.h"
-#include "core/protocol/translation_eval.h"
+#include "core/harness/translation_eval.h"
 
-namespace toonstyle::protocol {
+namespace toonstyle::harness {
 
 // The table of rows at `rank` (plus the rank-independent ones and "real"),
 // aligned columns, one line per row, with a header and a legend line.
@@ -30,4 +30,4 @@ std::string PerStyleCsv(const EvalReport& report);
 // (created if missing). Errors name the file that could not be written.
 absl::Status WriteReport(const EvalReport& report, int table_rank, const std::string& out_dir);
 
-}  // namespace toonstyle::protocol
+}  // namespace toonstyle::harness

@@ -1,4 +1,4 @@
-#include "core/eval/rivals.h"
+#include "core/harness/rivals.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,10 +9,11 @@
 #include <Eigen/Dense>
 
 #include "absl/strings/str_format.h"
-#include "core/eval/dtw.h"
-#include "core/eval/method_base.h"
+#include "core/motion/dtw.h"
+#include "core/harness/method_base.h"
+#include "core/motion/resample.h"
 
-namespace toonstyle::eval {
+namespace toonstyle::harness {
 namespace {
 
 using internal::RivalBase;
@@ -161,9 +162,9 @@ class AffineMethod final : public RivalBase {
       if (a.style != from) continue;
       for (const LabeledClip& b : clips_) {
         if (b.style != to || b.content != a.content) continue;
-        absl::StatusOr<DtwResult> dtw = Dtw(a.frames, b.frames);
+        absl::StatusOr<motion::DtwResult> dtw = motion::Dtw(a.frames, b.frames);
         if (!dtw.ok()) return dtw.status();
-        for (const auto& [i, j] : AlignedPairs(dtw->path)) {
+        for (const auto& [i, j] : motion::AlignedPairs(dtw->path)) {
           xs.push_back(a.frames.row(i));
           ys.push_back(b.frames.row(j));
         }
@@ -256,7 +257,7 @@ class BilinearMethod final : public RivalBase {
     const Eigen::VectorXd out = a_[target_style] * b;
     const Eigen::MatrixXd sampled = Eigen::Map<const Eigen::MatrixXd>(
         out.data(), time_samples_, kClipColumns);
-    return ResampleLinear(sampled, static_cast<int>(source.frames.rows()));
+    return motion::ResampleLinear(sampled, static_cast<int>(source.frames.rows()));
   }
 
   std::vector<std::string> notes() const override { return notes_; }
@@ -269,7 +270,7 @@ class BilinearMethod final : public RivalBase {
 
   // Column-major T by 34 samples as one vector of length 34 T.
   Eigen::VectorXd Vectorize(const Eigen::MatrixXd& frames) const {
-    const Eigen::MatrixXd r = ResampleLinear(frames, time_samples_);
+    const Eigen::MatrixXd r = motion::ResampleLinear(frames, time_samples_);
     return Eigen::Map<const Eigen::VectorXd>(r.data(), r.size());
   }
 
@@ -477,18 +478,4 @@ absl::Status ValidateLabeledClip(const LabeledClip& clip, int num_styles,
   return absl::OkStatus();
 }
 
-Eigen::MatrixXd ResampleLinear(const Eigen::MatrixXd& clip, int frames) {
-  const int n = static_cast<int>(clip.rows());
-  Eigen::MatrixXd out(frames, clip.cols());
-  for (int k = 0; k < frames; ++k) {
-    const double u = frames == 1 ? 0.5 : static_cast<double>(k) / (frames - 1);
-    const double t = u * (n - 1);
-    const int i0 = std::clamp(static_cast<int>(std::floor(t)), 0, n - 1);
-    const int i1 = std::min(i0 + 1, n - 1);
-    const double w = t - i0;
-    out.row(k) = (1 - w) * clip.row(i0) + w * clip.row(i1);
-  }
-  return out;
-}
-
-}  // namespace toonstyle::eval
+}  // namespace toonstyle::harness

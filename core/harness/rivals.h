@@ -40,7 +40,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 
-namespace toonstyle::eval {
+namespace toonstyle::harness {
 
 // Number of columns of a posture clip: 17 key points, x and y.
 inline constexpr int kClipColumns = 34;
@@ -132,8 +132,4 @@ std::unique_ptr<TranslationMethod> MakeBilinear(int dim = 8,
 absl::Status ValidateLabeledClip(const LabeledClip& clip, int num_styles,
                                  int num_contents, const std::string& what);
 
-// Linear interpolation of a #frames by 34 clip onto `frames` (>= 1) samples
-// over normalized time [0, 1]; a one-frame result takes the middle instant.
-Eigen::MatrixXd ResampleLinear(const Eigen::MatrixXd& clip, int frames);
-
-}  // namespace toonstyle::eval
+}  // namespace toonstyle::harness

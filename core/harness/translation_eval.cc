@@ -1,5 +1,5 @@
 // The leave-one-(style, content)-out evaluation (translation_eval.h).
-#include "core/protocol/translation_eval.h"
+#include "core/harness/translation_eval.h"
 
 #include <algorithm>
 #include <atomic>
@@ -16,14 +16,15 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "core/eval/clip_features.h"
-#include "core/eval/dtw.h"
+#include "core/motion/dtw.h"
+#include "core/motion/resample.h"
 #include "core/eval/knn.h"
 #include "core/eval/lda.h"
 #include "core/io/bvh.h"
 #include "core/skeleton/sequence.h"
 #include "core/skeleton/unify.h"
 
-namespace toonstyle::protocol {
+namespace toonstyle::harness {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -66,7 +67,7 @@ absl::StatusOr<double> MeanDtwError(const Eigen::MatrixXd& a,
                                     const std::vector<const Eigen::MatrixXd*>& targets) {
   double sum = 0;
   for (const Eigen::MatrixXd* t : targets) {
-    absl::StatusOr<eval::DtwResult> r = eval::Dtw(a, *t);
+    absl::StatusOr<motion::DtwResult> r = motion::Dtw(a, *t);
     if (!r.ok()) return r.status();
     sum += r->mean_cost;
   }
@@ -181,7 +182,7 @@ absl::StatusOr<EvalDataset> LoadBvhFolder(const std::string& dir, const LoadOpti
     absl::StatusOr<UnifiedSequence> t = u->ToTemplate(seqs[i]);
     if (!t.ok())
       return absl::InvalidArgumentError(absl::StrCat(data.names[i], ": ", t.status().message()));
-    eval::LabeledClip c;
+    LabeledClip c;
     c.frames = t->templ.points;
     // Root travel in template units: divided by the style's standing height
     // (legs + trunk + head, as the template's own unit is defined).
@@ -396,13 +397,13 @@ absl::StatusOr<EvalReport> RunTranslationEval(const EvalDataset& data,
       r.fold = it.fold;
       r.method = it.method;
       r.rank = it.rank;
-      std::vector<eval::LabeledClip> train;
+      std::vector<LabeledClip> train;
       train.reserve(data.clips.size());
       for (int i = 0; i < N; ++i) {
         if (std::find(fold.held_out.begin(), fold.held_out.end(), i) == fold.held_out.end())
           train.push_back(data.clips[i]);
       }
-      std::unique_ptr<eval::TranslationMethod> method = methods[it.method].make(std::max(it.rank, 1));
+      std::unique_ptr<TranslationMethod> method = methods[it.method].make(std::max(it.rank, 1));
       const auto t0 = Clock::now();
       absl::Status st = method->Train(train, S, M);
       r.train_s = SecondsSince(t0);
@@ -425,11 +426,11 @@ absl::StatusOr<EvalReport> RunTranslationEval(const EvalDataset& data,
             t.failure = "non-finite or empty translation";
           } else {
             absl::StatusOr<double> e = MeanDtwError(*out, targets);
-            const eval::LabeledClip& sc = data.clips[fold.sources[si]];
+            const LabeledClip& sc = data.clips[fold.sources[si]];
             const Eigen::MatrixXd root =
                 sc.root.rows() == out->rows() || sc.root.size() == 0
                     ? sc.root
-                    : eval::ResampleLinear(sc.root, static_cast<int>(out->rows()));
+                    : motion::ResampleLinear(sc.root, static_cast<int>(out->rows()));
             absl::StatusOr<Eigen::VectorXd> d = eval::ClipDescriptor(*out, sc.fps, &root);
             if (!e.ok() || !d.ok()) {
               t.failure = std::string(!e.ok() ? e.status().message() : d.status().message());
@@ -584,7 +585,7 @@ absl::StatusOr<EvalReport> RunTranslationEval(const EvalDataset& data,
       row.notes.assign(notes.begin(), notes.end());
       // Separability of this method's codes, from a model on all clips.
       row.separability = kNaN;
-      std::unique_ptr<eval::TranslationMethod> full = methods[m].make(std::max(k, 1));
+      std::unique_ptr<TranslationMethod> full = methods[m].make(std::max(k, 1));
       if (full->Train(data.clips, S, M).ok()) {
         // Methods without codes fail on the first clip (kUnimplemented): NaN.
         Eigen::MatrixXd x;
@@ -637,4 +638,4 @@ absl::StatusOr<EvalReport> RunTranslationEval(const EvalDataset& data,
   return report;
 }
 
-}  // namespace toonstyle::protocol
+}  // namespace toonstyle::harness

@@ -52,15 +52,15 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "core/eval/rivals.h"
+#include "core/harness/rivals.h"
 #include "core/io/bvh_import.h"
 
-namespace toonstyle::protocol {
+namespace toonstyle::harness {
 
 struct EvalDataset {
   std::vector<std::string> styles;    // sorted
   std::vector<std::string> contents;  // sorted
-  std::vector<eval::LabeledClip> clips;
+  std::vector<LabeledClip> clips;
   std::vector<std::string> names;     // file stem per clip
   std::vector<std::string> warnings;  // skipped files, mapping fallbacks
 };
@@ -80,7 +80,7 @@ absl::StatusOr<EvalDataset> LoadBvhFolder(const std::string& dir, const LoadOpti
 struct MethodSpec {
   std::string name;
   bool rank_dependent = false;  // trained once per rank in the sweep
-  std::function<std::unique_ptr<eval::TranslationMethod>(int rank)> make;
+  std::function<std::unique_ptr<TranslationMethod>(int rank)> make;
 };
 
 struct Fold {
@@ -151,4 +151,4 @@ absl::StatusOr<EvalReport> RunTranslationEval(const EvalDataset& data,
                                               const EvalOptions& options,
                                               const EvalProgress& progress = {});
 
-}  // namespace toonstyle::protocol
+}  // namespace toonstyle::harness

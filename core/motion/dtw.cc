@@ -1,4 +1,4 @@
-#include "core/eval/dtw.h"
+#include "core/motion/dtw.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_format.h"
 
-namespace toonstyle::eval {
+namespace toonstyle::motion {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -203,4 +203,4 @@ absl::StatusOr<Eigen::MatrixXd> ResampleOnto(
   return out;
 }
 
-}  // namespace toonstyle::eval
+}  // namespace toonstyle::motion

@@ -26,7 +26,7 @@
 
 #include "absl/status/statusor.h"
 
-namespace toonstyle::eval {
+namespace toonstyle::motion {
 
 // Largest n * m grid Dtw will allocate (400 MB of doubles).
 inline constexpr int64_t kMaxDtwCells = 50'000'000;
@@ -80,4 +80,4 @@ std::vector<std::pair<int, int>> AlignedPairs(
 absl::StatusOr<Eigen::MatrixXd> ResampleOnto(
     const Eigen::MatrixXd& b, const std::vector<std::pair<int, int>>& path);
 
-}  // namespace toonstyle::eval
+}  // namespace toonstyle::motion

@@ -7,8 +7,8 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
-#include "core/eval/dtw.h"
-#include "core/eval/rivals.h"
+#include "core/motion/dtw.h"
+#include "core/motion/resample.h"
 #include "core/factorization/sparse_coding.h"
 
 namespace toonstyle::style {
@@ -177,12 +177,12 @@ absl::StatusOr<Eigen::MatrixXi> BuildAlignedRows(const std::vector<FeatureClip>&
       for (int c = 0; c < num_characters; ++c) {
         if (c == pivot || by_cell[m][c].empty()) continue;
         const int q = by_cell[m][c][p % by_cell[m][c].size()];
-        absl::StatusOr<eval::DtwResult> dtw = eval::Dtw(pc.X, clips[q].X);
+        absl::StatusOr<motion::DtwResult> dtw = motion::Dtw(pc.X, clips[q].X);
         if (!dtw.ok())
           return absl::InvalidArgumentError(absl::StrCat("aligning clip ", q, " to clip ",
                                                          pivots[p], ": ",
                                                          dtw.status().message()));
-        const auto pairs = eval::AlignedPairs(dtw->path);
+        const auto pairs = motion::AlignedPairs(dtw->path);
         matched[c].resize(n);
         for (const auto& [i, j] : pairs) matched[c][i] = static_cast<int>(offsets[q] + j);
       }
@@ -249,27 +249,6 @@ absl::StatusOr<TrainedFactors> TrainFactors(const std::vector<FeatureClip>& clip
   return out;
 }
 
-Eigen::MatrixXd SmoothRows(const Eigen::MatrixXd& m, double sigma) {
-  if (!(sigma > 0) || m.rows() < 2) return m;
-  const int half = static_cast<int>(std::ceil(3 * sigma));
-  Eigen::VectorXd w(2 * half + 1);
-  for (int i = -half; i <= half; ++i) w(i + half) = std::exp(-0.5 * i * i / (sigma * sigma));
-  const Eigen::Index n = m.rows();
-  Eigen::MatrixXd out(n, m.cols());
-  for (Eigen::Index t = 0; t < n; ++t) {
-    Eigen::RowVectorXd acc = Eigen::RowVectorXd::Zero(m.cols());
-    double total = 0;
-    for (int i = -half; i <= half; ++i) {
-      const Eigen::Index s = t + i;
-      if (s < 0 || s >= n) continue;
-      acc += w(i + half) * m.row(s);
-      total += w(i + half);
-    }
-    out.row(t) = acc / total;
-  }
-  return out;
-}
-
 absl::StatusOr<TranslatedFeatures> TranslateFeatures(const nnsf::NnsfModel& model,
                                                      const Eigen::VectorXd& tempo,
                                                      const StyleMoments& moments,
@@ -296,7 +275,7 @@ absl::StatusOr<TranslatedFeatures> TranslateFeatures(const nnsf::NnsfModel& mode
     out.encode_objective = e->final_objective;
     out.encode_iterations = e->iterations;
   }
-  const Eigen::MatrixXd codes = SmoothRows(out.codes, options.smooth_seconds * fps);
+  const Eigen::MatrixXd codes = motion::SmoothRows(out.codes, options.smooth_seconds * fps);
   if (options.transfer == "residual") {
     out.X = X_src + codes * (model.V[tgt] - model.V[src]);
   } else if (options.transfer == "moments" || options.transfer == "residual_moments") {
@@ -321,7 +300,7 @@ absl::StatusOr<TranslatedFeatures> TranslateFeatures(const nnsf::NnsfModel& mode
     const int frames = std::max(
         1, static_cast<int>(std::lround(static_cast<double>(X_src.rows()) * ratio)));
     out.time_scale = static_cast<double>(frames) / static_cast<double>(X_src.rows());
-    if (frames != X_src.rows()) out.X = eval::ResampleLinear(out.X, frames);
+    if (frames != X_src.rows()) out.X = motion::ResampleLinear(out.X, frames);
   }
   return out;
 }

@@ -3,7 +3,7 @@
 // modes of nnsf_options.h plus the parts that need whole clips rather than
 // frames (nnsf.md section 5, beyond the paper):
 //   - mode "aligned": the rows of NnsfData::aligned come from dynamic time
-//     warping (core/eval/dtw.h) of every clip of a motion class to a pivot
+//     warping (core/motion/dtw.h) of every clip of a motion class to a pivot
 //     clip of the same class (the pivot character is the one with the most
 //     clips, so it is the best connected; ties go to the lower index);
 //   - the tempo model for `timing`: log clip duration = tau_character +
@@ -113,9 +113,5 @@ absl::StatusOr<TranslatedFeatures> TranslateFeatures(const nnsf::NnsfModel& mode
                                                      const nnsf::NnsfOptions& options,
                                                      const Eigen::MatrixXd& X_src, int src,
                                                      int tgt, double fps, int encode_iter = 0);
-
-// Gaussian smoothing of the rows of m over time (sigma in frames; edges
-// renormalized so a constant signal stays constant). sigma <= 0: m itself.
-Eigen::MatrixXd SmoothRows(const Eigen::MatrixXd& m, double sigma_frames);
 
 }  // namespace toonstyle::style

@@ -5,7 +5,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "core/factorization/sparse_coding.h"
-#include "core/eval/rivals.h"
+#include "core/motion/resample.h"
 #include "core/style/factor_training.h"
 #include "core/style/style_model.h"
 
@@ -116,7 +116,7 @@ absl::StatusOr<TranslateResult> Translate(const StyleModel& model,
   const double ratio =
       BodySize(model.proportions[*tgt]) / BodySize(model.proportions[*src]);
   Eigen::MatrixXd root = e->unified.root;
-  if (root.rows() != templ.rows()) root = eval::ResampleLinear(root, static_cast<int>(templ.rows()));
+  if (root.rows() != templ.rows()) root = motion::ResampleLinear(root, static_cast<int>(templ.rows()));
   const Eigen::RowVector2d origin = root.row(0);
   for (Eigen::Index f = 0; f < root.rows(); ++f) {
     root.row(f) = origin + (root.row(f) - origin) * ratio;

@@ -1,3 +1,3 @@
 toonstyle_add_test(toonstyle_eval_test
-  SOURCES dtw_test.cc knn_test.cc lda_test.cc clip_features_test.cc rivals_test.cc
+  SOURCES knn_test.cc lda_test.cc clip_features_test.cc
   DEPS toonstyle::eval)

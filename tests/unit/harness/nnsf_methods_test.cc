@@ -1,12 +1,12 @@
 // Tests of the NNSF translation methods of the evaluation
-// (core/style/eval_methods.h) on synthetic template-space clips: two styles
+// (core/harness/nnsf_methods.h) on synthetic template-space clips: two styles
 // (a per-coordinate offset, and style 1 moves at half the speed) times two
 // contents (one or two cycles of a sinusoid per clip). Training in the paper
 // and aligned modes, translation shapes, timing, codes, errors before
 // training, and the process-wide training cache (methods that differ only in
 // how they translate share one training, methods that differ in training do
 // not).
-#include "core/style/eval_methods.h"
+#include "core/harness/nnsf_methods.h"
 
 #include <cmath>
 #include <numbers>
@@ -16,7 +16,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-namespace toonstyle::style {
+namespace toonstyle::harness {
 namespace {
 
 using ::testing::HasSubstr;
@@ -27,16 +27,16 @@ constexpr int kFrames0 = 30;  // style 0's clip length; style 1's is twice that
 double Base(int style, int column) { return 0.3 * std::sin(1.7 * column + 2.0 * style); }
 
 // Values within [-0.7, 0.7].
-eval::LabeledClip MakeClip(int style, int content, double phase_shift = 0.0) {
+LabeledClip MakeClip(int style, int content, double phase_shift = 0.0) {
   const int frames = kFrames0 * (style + 1);
-  eval::LabeledClip c;
+  LabeledClip c;
   c.style = style;
   c.content = content;
   c.fps = 30;
-  c.frames.resize(frames, eval::kClipColumns);
+  c.frames.resize(frames, kClipColumns);
   for (int t = 0; t < frames; ++t) {
     const double u = static_cast<double>(t) / (frames - 1);
-    for (int j = 0; j < eval::kClipColumns; ++j) {
+    for (int j = 0; j < kClipColumns; ++j) {
       c.frames(t, j) =
           Base(style, j) + 0.4 * std::sin(2 * kPi * (content + 1) * u + 0.9 * j + phase_shift);
     }
@@ -44,8 +44,8 @@ eval::LabeledClip MakeClip(int style, int content, double phase_shift = 0.0) {
   return c;
 }
 
-std::vector<eval::LabeledClip> TrainingClips() {
-  std::vector<eval::LabeledClip> clips;
+std::vector<LabeledClip> TrainingClips() {
+  std::vector<LabeledClip> clips;
   for (int s = 0; s < 2; ++s) {
     for (int m = 0; m < 2; ++m) clips.push_back(MakeClip(s, m));
   }
@@ -67,13 +67,13 @@ NnsfMethodOptions FastOptions(const std::string& mode) {
 Eigen::RowVectorXd MeanPosture(const Eigen::MatrixXd& m) { return m.colwise().mean(); }
 
 Eigen::RowVectorXd BaseRow(int style) {
-  Eigen::RowVectorXd b(eval::kClipColumns);
-  for (int j = 0; j < eval::kClipColumns; ++j) b(j) = Base(style, j);
+  Eigen::RowVectorXd b(kClipColumns);
+  for (int j = 0; j < kClipColumns; ++j) b(j) = Base(style, j);
   return b;
 }
 
 TEST(NnsfMethod, TrainsAndTranslatesInPaperAndAlignedModes) {
-  const std::vector<eval::LabeledClip> clips = TrainingClips();
+  const std::vector<LabeledClip> clips = TrainingClips();
   for (const std::string mode : {"paper", "aligned"}) {
     auto method = MakeNnsfMethod(FastOptions(mode));
     EXPECT_EQ(method->name(), "nnsf_" + mode);
@@ -85,11 +85,11 @@ TEST(NnsfMethod, TrainsAndTranslatesInPaperAndAlignedModes) {
     EXPECT_GT(rmse, 0.0) << mode;
     EXPECT_TRUE(method->notes().empty()) << mode;  // nothing clipped: features in [0.5, 2.5]
     for (int m = 0; m < 2; ++m) {
-      const eval::LabeledClip src = MakeClip(0, m, 0.3);  // not a training clip
+      const LabeledClip src = MakeClip(0, m, 0.3);  // not a training clip
       absl::StatusOr<Eigen::MatrixXd> t = method->Translate(src, 1);
       ASSERT_TRUE(t.ok()) << mode << ": " << t.status();
       ASSERT_EQ(t->rows(), src.frames.rows()) << mode;
-      ASSERT_EQ(t->cols(), eval::kClipColumns) << mode;
+      ASSERT_EQ(t->cols(), kClipColumns) << mode;
       EXPECT_TRUE(t->allFinite()) << mode;
       // The style is an offset: the translation moves towards style 1's
       // (barely in paper mode, whose V_c drift apart; most of the way when
@@ -118,7 +118,7 @@ TEST(NnsfMethod, TimingWarpsTheClipByTheStylesTempo) {
   absl::StatusOr<Eigen::MatrixXd> slower = method->Translate(MakeClip(0, 1), 1);
   ASSERT_TRUE(slower.ok()) << slower.status();
   EXPECT_EQ(slower->rows(), 2 * kFrames0);  // style 1 takes twice as long
-  EXPECT_EQ(slower->cols(), eval::kClipColumns);
+  EXPECT_EQ(slower->cols(), kClipColumns);
   EXPECT_TRUE(slower->allFinite());
   absl::StatusOr<Eigen::MatrixXd> faster = method->Translate(MakeClip(1, 0), 0);
   ASSERT_TRUE(faster.ok()) << faster.status();
@@ -135,7 +135,7 @@ TEST(NnsfMethod, TranslateAndCodesBeforeTrainAreFailedPrecondition) {
   EXPECT_EQ(method->Codes(MakeClip(0, 0)).status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_TRUE(std::isnan(method->training_rmse()));
   // A failed Train leaves it untrained.
-  std::vector<eval::LabeledClip> bad = TrainingClips();
+  std::vector<LabeledClip> bad = TrainingClips();
   bad[2].frames = Eigen::MatrixXd::Zero(10, 33);
   EXPECT_EQ(method->Train(bad, 2, 2).code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(method->Translate(MakeClip(0, 0), 1).status().code(),
@@ -155,7 +155,7 @@ TEST(NnsfMethod, StyleWithoutTrainingClipsIsFailedPrecondition) {
   ASSERT_TRUE(method->Train(TrainingClips(), 3, 2).ok());  // style 2 never shown
   EXPECT_EQ(method->Translate(MakeClip(0, 0), 2).status().code(),
             absl::StatusCode::kFailedPrecondition);
-  eval::LabeledClip from_unseen = MakeClip(0, 0);
+  LabeledClip from_unseen = MakeClip(0, 0);
   from_unseen.style = 2;
   EXPECT_EQ(method->Translate(from_unseen, 0).status().code(),
             absl::StatusCode::kFailedPrecondition);
@@ -166,7 +166,7 @@ TEST(NnsfMethod, StyleWithoutTrainingClipsIsFailedPrecondition) {
 }
 
 TEST(NnsfMethod, MethodsDifferingOnlyInTransferShareTrainingButTranslateDifferently) {
-  const std::vector<eval::LabeledClip> clips = TrainingClips();
+  const std::vector<LabeledClip> clips = TrainingClips();
   NnsfMethodOptions codes_options = FastOptions("aligned");
   codes_options.nnsf.transfer = "codes";
   NnsfMethodOptions residual_options = codes_options;
@@ -180,7 +180,7 @@ TEST(NnsfMethod, MethodsDifferingOnlyInTransferShareTrainingButTranslateDifferen
   ASSERT_TRUE(codes_again->Train(clips, 2, 2).ok());
   EXPECT_EQ(codes->training_rmse(), residual->training_rmse());
 
-  const eval::LabeledClip src = MakeClip(0, 1, 0.5);
+  const LabeledClip src = MakeClip(0, 1, 0.5);
   absl::StatusOr<Eigen::MatrixXd> a = codes->Translate(src, 1);
   absl::StatusOr<Eigen::MatrixXd> b = residual->Translate(src, 1);
   absl::StatusOr<Eigen::MatrixXd> c = codes_again->Translate(src, 1);
@@ -202,7 +202,7 @@ TEST(NnsfMethod, MethodsDifferingOnlyInTransferShareTrainingButTranslateDifferen
 }
 
 TEST(NnsfMethod, DifferentTrainingOptionsAreNotServedFromTheCache) {
-  const std::vector<eval::LabeledClip> clips = TrainingClips();
+  const std::vector<LabeledClip> clips = TrainingClips();
   NnsfMethodOptions six = FastOptions("paper");
   NnsfMethodOptions four = six;
   four.nnsf.rank = 4;
@@ -211,7 +211,7 @@ TEST(NnsfMethod, DifferentTrainingOptionsAreNotServedFromTheCache) {
   ASSERT_TRUE(m6->Train(clips, 2, 2).ok());
   ASSERT_TRUE(m4->Train(clips, 2, 2).ok());
   ASSERT_TRUE(ma->Train(clips, 2, 2).ok());
-  const eval::LabeledClip src = MakeClip(0, 0);
+  const LabeledClip src = MakeClip(0, 0);
   absl::StatusOr<Eigen::MatrixXd> c6 = m6->Codes(src), c4 = m4->Codes(src);
   ASSERT_TRUE(c6.ok() && c4.ok());
   EXPECT_EQ(c6->cols(), 6);
@@ -220,7 +220,7 @@ TEST(NnsfMethod, DifferentTrainingOptionsAreNotServedFromTheCache) {
   ASSERT_TRUE(t6.ok() && ta.ok());
   EXPECT_GT((*t6 - *ta).norm(), 1e-9);
   // Other data: another training, too.
-  std::vector<eval::LabeledClip> shifted = clips;
+  std::vector<LabeledClip> shifted = clips;
   shifted[0] = MakeClip(0, 0, 0.7);
   auto m6b = MakeNnsfMethod(six);
   ASSERT_TRUE(m6b->Train(shifted, 2, 2).ok());
@@ -242,4 +242,4 @@ TEST(NnsfMethod, IndependentNmfTrainsAndTranslates) {
 }
 
 }  // namespace
-}  // namespace toonstyle::style
+}  // namespace toonstyle::harness

@@ -6,11 +6,11 @@
 #include <cmath>
 #include <set>
 
-#include "core/protocol/methods.h"
-#include "core/protocol/report.h"
-#include "core/protocol/translation_eval.h"
+#include "core/harness/methods.h"
+#include "core/harness/report.h"
+#include "core/harness/translation_eval.h"
 
-namespace toonstyle::protocol {
+namespace toonstyle::harness {
 namespace {
 
 using ::testing::HasSubstr;
@@ -26,11 +26,11 @@ EvalDataset MakeData(bool with_normal, int contents = 3, int takes = 1) {
   for (int s = 0; s < 3; ++s) {
     for (int m = 0; m < contents; ++m) {
       for (int t = 0; t < takes; ++t) {
-        eval::LabeledClip c;
+        LabeledClip c;
         const int n = 40 + 5 * m;
-        c.frames.resize(n, eval::kClipColumns);
+        c.frames.resize(n, kClipColumns);
         for (int f = 0; f < n; ++f) {
-          for (int j = 0; j < eval::kClipColumns; ++j) {
+          for (int j = 0; j < kClipColumns; ++j) {
             c.frames(f, j) = 0.1 * s * ((j % 3) == 0) + 0.1 * m * ((j % 3) == 1) +
                              0.02 * std::sin(0.3 * f * (1 + m) + j + t);
           }
@@ -164,4 +164,4 @@ TEST(LoadBvhFolder, MissingFolderNamesIt) {
 }
 
 }  // namespace
-}  // namespace toonstyle::protocol
+}  // namespace toonstyle::harness

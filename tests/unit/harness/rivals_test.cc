@@ -1,9 +1,9 @@
-// Tests for core/eval/rivals.h on synthetic data whose answers are known:
+// Tests for core/harness/rivals.h on synthetic data whose answers are known:
 // copy is the identity, mean offset is exact when styles are pure offsets,
 // affine recovers a planted map from time-warped copies, the bilinear model
 // fills a held-out cell of a planted bilinear model; plus errors, notes,
 // determinism and concurrent translation.
-#include "core/eval/rivals.h"
+#include "core/harness/rivals.h"
 
 #include <cmath>
 #include <random>
@@ -13,7 +13,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-namespace toonstyle::eval {
+namespace toonstyle::harness {
 namespace {
 
 using ::testing::HasSubstr;
@@ -207,16 +207,6 @@ TEST(Rivals, BilinearKeepsSourceFrameCountAndNotesDimCap) {
   EXPECT_EQ(out->cols(), kClipColumns);
 }
 
-TEST(Rivals, ResampleLinearInterpolatesOverNormalizedTime) {
-  Eigen::MatrixXd clip = Eigen::MatrixXd::Zero(3, kClipColumns);
-  clip.col(0) << 0, 1, 4;
-  const Eigen::MatrixXd r = ResampleLinear(clip, 5);
-  EXPECT_DOUBLE_EQ(r(1, 0), 0.5);
-  EXPECT_DOUBLE_EQ(r(3, 0), 2.5);
-  EXPECT_DOUBLE_EQ(r(4, 0), 4.0);
-  EXPECT_DOUBLE_EQ(ResampleLinear(clip, 1)(0, 0), 1.0);
-}
-
 TEST(Rivals, BadInputsAreRejectedWithMessages) {
   const LabeledClip good = Clip(SmoothClip(5, 1), 0, 0);
   LabeledClip nan = good;
@@ -299,4 +289,4 @@ TEST(Rivals, AffineTranslatesConcurrentlyWithSameResult) {
 }
 
 }  // namespace
-}  // namespace toonstyle::eval
+}  // namespace toonstyle::harness

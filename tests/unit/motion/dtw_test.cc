@@ -1,6 +1,6 @@
-// Tests for core/eval/dtw.h: known answers (self, time stretch, a 3 x 3 grid
+// Tests for core/motion/dtw.h: known answers (self, time stretch, a 3 x 3 grid
 // worked by hand), the band constraint, seeded properties and errors.
-#include "core/eval/dtw.h"
+#include "core/motion/dtw.h"
 
 #include <cmath>
 #include <random>
@@ -10,7 +10,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-namespace toonstyle::eval {
+namespace toonstyle::motion {
 namespace {
 
 using ::testing::HasSubstr;
@@ -191,4 +191,4 @@ TEST(Dtw, MeanJointErrorRejectsBadPaths) {
 }
 
 }  // namespace
-}  // namespace toonstyle::eval
+}  // namespace toonstyle::motion

@@ -2,5 +2,5 @@ toonstyle_add_test(toonstyle_style_test
   SOURCES style_model_test.cc
   DEPS toonstyle::style toonstyle::sample toonstyle::store)
 toonstyle_add_test(toonstyle_style_training_test
-  SOURCES factor_training_test.cc eval_methods_test.cc
-  DEPS toonstyle::style toonstyle::eval)
+  SOURCES factor_training_test.cc
+  DEPS toonstyle::style)

@@ -2,6 +2,7 @@
 // answers: the tempo model, the DTW-aligned rows of mode "aligned", training,
 // feature translation (transfer, timing, smoothing) and the time smoother.
 #include "core/style/factor_training.h"
+#include "core/motion/resample.h"
 
 #include <cmath>
 #include <limits>
@@ -346,7 +347,7 @@ TEST(TranslateFeatures, SmoothingDecodesSmoothedCodes) {
   absl::StatusOr<TranslatedFeatures> t =
       TranslateFeatures(h.model, Eigen::VectorXd::Zero(2), kNoMoments, o, h.X_src, 0, 1, 30.0);
   ASSERT_TRUE(t.ok()) << t.status();
-  const Eigen::MatrixXd want = SmoothRows(t->codes, 3.0) * h.model.V[1];
+  const Eigen::MatrixXd want = motion::SmoothRows(t->codes, 3.0) * h.model.V[1];
   EXPECT_LT((t->X - want).norm(), 1e-12 * (1 + want.norm()));
   EXPECT_GT((t->X - t->codes * h.model.V[1]).norm(), 1e-6);  // smoothing did something
 }
@@ -434,45 +435,6 @@ TEST(TranslateFeatures, MomentsTransferMovesMeanAndSpread) {
   Eigen::MatrixXd delta = rm->codes * (model.V[1] - model.V[0]);
   delta.rowwise() -= delta.colwise().mean();
   EXPECT_LT((rm->X - (moved + delta)).norm(), 1e-12);
-}
-
-TEST(SmoothRows, KeepsAConstantSignalConstant) {
-  Eigen::MatrixXd m(25, 3);
-  m.col(0).setConstant(2.5);
-  m.col(1).setConstant(-1.0);
-  m.col(2).setConstant(0.0);
-  for (double sigma : {0.5, 2.0, 10.0}) {
-    const Eigen::MatrixXd s = SmoothRows(m, sigma);
-    ASSERT_EQ(s.rows(), 25);
-    ASSERT_EQ(s.cols(), 3);
-    EXPECT_LT((s - m).cwiseAbs().maxCoeff(), 1e-12) << "sigma " << sigma;
-  }
-}
-
-TEST(SmoothRows, ReducesTheVarianceOfAlternatingNoise) {
-  Eigen::MatrixXd m(40, 2);
-  for (int t = 0; t < 40; ++t) {
-    m(t, 0) = t % 2 == 0 ? 1.0 : -1.0;
-    m(t, 1) = 3.0 + m(t, 0);
-  }
-  auto variance = [](const Eigen::VectorXd& v) { return (v.array() - v.mean()).square().mean(); };
-  const Eigen::MatrixXd s = SmoothRows(m, 2.0);
-  EXPECT_NEAR(variance(m.col(0)), 1.0, 1e-12);
-  EXPECT_LT(variance(s.col(0)), 0.01 * variance(m.col(0)));
-  EXPECT_LT(variance(s.col(1)), 0.01 * variance(m.col(1)));
-  EXPECT_NEAR(s.col(1).mean(), 3.0, 0.05);
-  // A linear ramp is kept away from the edges (the kernel is symmetric).
-  Eigen::MatrixXd ramp(40, 1);
-  for (int t = 0; t < 40; ++t) ramp(t, 0) = 0.1 * t;
-  const Eigen::MatrixXd r = SmoothRows(ramp, 2.0);
-  for (int t = 6; t < 34; ++t) EXPECT_NEAR(r(t, 0), ramp(t, 0), 1e-12) << t;
-}
-
-TEST(SmoothRows, NonPositiveSigmaOrOneRowIsTheIdentity) {
-  const Eigen::MatrixXd m = RandomNonNegative(10, 3, 71);
-  EXPECT_TRUE(SmoothRows(m, 0.0) == m);
-  EXPECT_TRUE(SmoothRows(m, -1.0) == m);
-  EXPECT_TRUE(SmoothRows(m.topRows(1), 3.0) == m.topRows(1));
 }
 
 }  // namespace
