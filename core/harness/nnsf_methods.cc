@@ -15,6 +15,7 @@
 #include "core/harness/method_base.h"
 #include "core/factorization/sparse_coding.h"
 #include "core/style/factor_training.h"
+#include "core/style/placement.h"
 #include "core/style/style_model.h"
 
 namespace toonstyle::harness {
@@ -149,8 +150,8 @@ class NnsfMethod final : public internal::RivalBase {
     return absl::OkStatus();
   }
 
-  absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,
-                                            int target_style) const override {
+  absl::StatusOr<TranslatedClip> Translate(const LabeledClip& source,
+                                           int target_style) const override {
     if (absl::Status s = CheckSource(source, target_style); !s.ok()) return s;
     const Trained& t = *trained_state_;
     const int src = t.character_of[source.style], tgt = t.character_of[target_style];
@@ -160,7 +161,11 @@ class NnsfMethod final : public internal::RivalBase {
     absl::StatusOr<TranslatedFeatures> r = TranslateFeatures(
         t.model, t.tempo, t.moments, o_.nnsf, Features(source.frames, nullptr), src, tgt, source.fps);
     if (!r.ok()) return r.status();
-    return FromFeatures(o_.feature_map, r->X);
+    const Eigen::MatrixXd raw = FromFeatures(o_.feature_map, r->X);
+    if (!o_.place) return TranslatedClip{raw, {}};
+    // As the model service serves it: a body on the ground (placement.h).
+    style::PlacedClip placed = style::PlaceTranslation(raw, source.frames, source.root, source.fps);
+    return TranslatedClip{std::move(placed.points), std::move(placed.root)};
   }
 
   absl::StatusOr<Eigen::MatrixXd> Codes(const LabeledClip& clip) const override {

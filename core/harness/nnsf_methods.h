@@ -31,6 +31,10 @@ struct NnsfMethodOptions {
   std::string name = "nnsf";  // table name
   nnsf::NnsfOptions nnsf;
   bool independent = false;   // plain NMF per style (see header comment)
+  // Place the translation as the model service does (style::PlaceTranslation:
+  // bones at most their template length, the source's contacts kept);
+  // false returns the transfer's raw postures with the source's root.
+  bool place = true;
   FeatureMap feature_map;
 };
 

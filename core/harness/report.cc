@@ -44,46 +44,63 @@ absl::Status WriteFile(const std::string& path, const std::string& text) {
 
 std::string FormatTable(const EvalReport& report, int rank) {
   std::string out = absl::StrFormat(
-      "%-16s %4s %8s %6s %8s %6s %6s %6s %6s %8s %8s %9s %5s\n", "method", "k", "rmse", "sep",
-      "error", "ratio", "SRA", "CRA", "hmean", "fd", "train_s", "transl_ms", "n");
+      "%-18s %3s %7s %6s %6s %6s %5s | %5s %5s %5s %5s %6s | %5s %5s %5s | %7s %7s %5s %7s %7s %5s\n",
+      "method", "k", "error", "ratio", "angle", "aratio", "gate", "SRA2", "CRA2", "top1", "rank",
+      "score", "SRA", "CRA", "hmean", "fd", "rmse", "sep", "train_s", "ms", "n");
   for (const MethodResult& r : report.rows) {
     if (r.rank != 0 && r.rank != rank) continue;
-    out += absl::StrFormat("%-16s %4s %8s %6s %8s %6s %6s %6s %6s %8s %8s %9s %5d%s\n", r.method,
-                           r.rank > 0 ? absl::StrCat(r.rank) : "-", Num(r.rmse, "%.4f"),
-                           Num(r.separability), Num(r.error, "%.4f"), Num(r.ratio), Num(r.sra),
-                           Num(r.cra), Num(r.hmean), Num(r.fd, "%.2f"), Num(r.train_s, "%.2f"),
-                           Num(r.translate_ms, "%.1f"), r.translations,
-                           r.failures > 0 ? absl::StrCat("  (", r.failures, " failed)") : "");
+    out += absl::StrFormat(
+        "%-18s %3s %7s %6s %6s %6s %5s | %5s %5s %5s %5s %6s | %5s %5s %5s | %7s %7s %5s %7s %7s %5d%s\n",
+        r.method, r.rank > 0 ? absl::StrCat(r.rank) : "-", Num(r.error, "%.4f"), Num(r.ratio),
+        Num(r.angle_error, "%.2f"), Num(r.angle_ratio), Num(r.gate, "%.2f"), Num(r.sra2, "%.2f"),
+        Num(r.cra2, "%.2f"), Num(r.top1, "%.2f"), Num(r.mean_rank, "%.1f"), Num(r.score),
+        Num(r.sra, "%.2f"), Num(r.cra, "%.2f"), Num(r.hmean, "%.2f"), Num(r.fd, "%.1f"),
+        Num(r.rmse, "%.4f"), Num(r.separability, "%.2f"), Num(r.train_s, "%.2f"),
+        Num(r.translate_ms, "%.1f"), r.translations,
+        r.failures > 0 ? absl::StrCat("  (", r.failures, " failed)") : "");
   }
   out += absl::StrFormat(
-      "raw postures: separability %.3f. %d folds, source style %s. rmse/error in template units "
-      "(standing height 1); sep = grouped 10-fold 1-NN motion-class accuracy of the codes; "
-      "ratio = error / copy's; hmean = harmonic mean of SRA and CRA; real = the held-out clips.\n",
-      report.raw_separability, report.folds.size(),
-      report.source_style.empty() ? "each other" : report.source_style);
+      "%d folds, source style %s; raw postures: separability %.3f.%s%s\n"
+      "error = DTW per-joint error to the held-out clips (template units, standing height 1), ratio = / copy's; "
+      "angle = bone-angle error in degrees, aratio = / copy's; gate = share passing the plausibility gate "
+      "(bones <= 1.02x, foot skating, ground drift, against the source); SRA2/CRA2 = classifier on dynamics "
+      "features; top1/rank = retrieval of the target style by bone-angle DTW among the real clips of the "
+      "content; score = hmean(mean(SRA2, top1), CRA2); SRA/CRA/hmean = classifier on posture statistics "
+      "(gated too); fd = Frechet distance to the target style's real clips; real = the held-out clips "
+      "(error/angle/top1: one take against the other where a cell has two).\n",
+      report.folds.size(), report.source_style.empty() ? "each other" : report.source_style,
+      report.raw_separability, report.settings.empty() ? "" : " ", report.settings);
   return out;
 }
 
 std::string ResultsCsv(const EvalReport& report) {
   std::string out =
-      "method,rank,rmse,separability,error,ratio,sra,cra,hmean,fd,train_s,translate_ms,"
-      "translations,failures,folds\n";
+      "method,rank,rmse,separability,error,ratio,angle_error,angle_ratio,ground_truth,gate,stretch,"
+      "skating,drift,sra2,cra2,top1,mean_rank,retrieved,style_score,content_score,score,sra,cra,hmean,"
+      "fd,train_s,translate_ms,translations,failures,folds\n";
   for (const MethodResult& r : report.rows) {
     out += absl::StrCat(r.method, ",", r.rank, ",", CsvNum(r.rmse), ",", CsvNum(r.separability), ",",
-                        CsvNum(r.error), ",", CsvNum(r.ratio), ",", CsvNum(r.sra), ",", CsvNum(r.cra),
-                        ",", CsvNum(r.hmean), ",", CsvNum(r.fd), ",", CsvNum(r.train_s), ",",
-                        CsvNum(r.translate_ms), ",", r.translations, ",", r.failures, ",", r.folds, "\n");
+                        CsvNum(r.error), ",", CsvNum(r.ratio), ",", CsvNum(r.angle_error), ",",
+                        CsvNum(r.angle_ratio), ",", r.ground_truth, ",", CsvNum(r.gate), ",",
+                        CsvNum(r.stretch), ",", CsvNum(r.skating), ",", CsvNum(r.drift), ",");
+    absl::StrAppend(&out, CsvNum(r.sra2), ",", CsvNum(r.cra2), ",", CsvNum(r.top1), ",",
+                    CsvNum(r.mean_rank), ",", r.retrieved, ",", CsvNum(r.style_score), ",",
+                    CsvNum(r.content_score), ",", CsvNum(r.score), ",", CsvNum(r.sra), ",",
+                    CsvNum(r.cra), ",", CsvNum(r.hmean), ",", CsvNum(r.fd), ",", CsvNum(r.train_s),
+                    ",", CsvNum(r.translate_ms), ",", r.translations, ",", r.failures, ",", r.folds,
+                    "\n");
   }
   return out;
 }
 
 std::string PerStyleCsv(const EvalReport& report) {
-  std::string out = "method,rank,style,sra,cra\n";
+  std::string out = "method,rank,style,sra,cra,sra2,cra2,top1\n";
   for (const MethodResult& r : report.rows) {
     for (size_t s = 0; s < r.sra_by_style.size() && s < report.styles.size(); ++s) {
       if (!std::isfinite(r.sra_by_style[s])) continue;
       out += absl::StrCat(r.method, ",", r.rank, ",", report.styles[s], ",", CsvNum(r.sra_by_style[s]),
-                          ",", CsvNum(r.cra_by_style[s]), "\n");
+                          ",", CsvNum(r.cra_by_style[s]), ",", CsvNum(r.sra2_by_style[s]), ",",
+                          CsvNum(r.cra2_by_style[s]), ",", CsvNum(r.top1_by_style[s]), "\n");
     }
   }
   return out;
@@ -106,14 +123,16 @@ absl::Status WriteReport(const EvalReport& report, int table_rank, const std::st
     const char* title;
     double MethodResult::*field;
   };
-  const Metric metrics[] = {{"SRA", &MethodResult::sra},
-                            {"CRA", &MethodResult::cra},
-                            {"hmean(SRA, CRA)", &MethodResult::hmean},
+  const Metric metrics[] = {{"score (combined, gated)", &MethodResult::score},
+                            {"plausibility gate pass", &MethodResult::gate},
+                            {"SRA2 (dynamics classifier)", &MethodResult::sra2},
+                            {"CRA2 (dynamics classifier)", &MethodResult::cra2},
+                            {"retrieval top-1", &MethodResult::top1},
                             {"error ratio to copy", &MethodResult::ratio},
-                            {"Frechet distance", &MethodResult::fd},
+                            {"bone-angle error ratio to copy", &MethodResult::angle_ratio},
+                            {"hmean(SRA, CRA)", &MethodResult::hmean},
                             {"training RMSE", &MethodResult::rmse},
-                            {"class separability", &MethodResult::separability},
-                            {"train seconds", &MethodResult::train_s}};
+                            {"class separability", &MethodResult::separability}};
   std::vector<plot::LinePlot> panels;
   std::vector<std::string> names;
   for (const MethodResult& r : report.rows) {
@@ -167,8 +186,9 @@ absl::Status WriteReport(const EvalReport& report, int table_rank, const std::st
     if (has) style_idx.push_back(static_cast<int>(s));
   }
   for (int c = 0; c < 2; ++c) {
-    charts[c].title = absl::StrCat(c == 0 ? "SRA" : "CRA", " by target style (k = ", table_rank, ")");
-    charts[c].y_label = c == 0 ? "SRA" : "CRA";
+    charts[c].title = absl::StrCat(c == 0 ? "SRA2 (dynamics classifier)" : "retrieval top-1",
+                                   " by target style (k = ", table_rank, ")");
+    charts[c].y_label = c == 0 ? "SRA2" : "top-1";
     charts[c].y_min = 0;
     charts[c].y_max = 1;
     for (int s : style_idx) charts[c].categories.push_back(report.styles[s]);
@@ -176,7 +196,7 @@ absl::Status WriteReport(const EvalReport& report, int table_rank, const std::st
       if (r.rank != 0 && r.rank != table_rank) continue;
       plot::Series s;
       s.name = r.method;
-      for (int si : style_idx) s.y.push_back(c == 0 ? r.sra_by_style[si] : r.cra_by_style[si]);
+      for (int si : style_idx) s.y.push_back(c == 0 ? r.sra2_by_style[si] : r.top1_by_style[si]);
       charts[c].series.push_back(std::move(s));
     }
   }

@@ -3,11 +3,12 @@
 //
 // Files under the output folder:
 //   results.csv       one row per (method, rank): every metric
-//   per_style.csv     SRA and CRA per (method, rank, target style)
+//   per_style.csv     SRA, CRA, SRA2, CRA2 and top-1 per (method, rank,
+//                     target style)
 //   metrics_vs_rank.png  one panel per metric against rank (the paper's
 //                     Fig. 7 axis); rank-independent methods are flat lines
-//   style_bars.png    per target style SRA and CRA of every method at the
-//                     table rank, beside the real held-out clips
+//   style_bars.png    per target style SRA2 and retrieval top-1 of every
+//                     method at the table rank, beside the real held-out clips
 // Thread-safety: pure functions over the report.
 #pragma once
 

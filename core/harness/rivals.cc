@@ -24,11 +24,11 @@ class CopyMethod final : public RivalBase {
   absl::Status Fit(const std::vector<LabeledClip>&, int, int) override {
     return absl::OkStatus();
   }
-  absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,
+  absl::StatusOr<TranslatedClip> Translate(const LabeledClip& source,
                                             int target_style) const override {
     absl::Status s = CheckSource(source, target_style);
     if (!s.ok()) return s;
-    return source.frames;
+    return TranslatedClip{source.frames, {}};
   }
 };
 
@@ -63,16 +63,16 @@ absl::Status CheckStyleSeen(const StyleMeans& m, int style, const char* role,
   return absl::OkStatus();
 }
 
-absl::StatusOr<Eigen::MatrixXd> ApplyMeanOffset(const StyleMeans& m,
-                                                const LabeledClip& source,
-                                                int target_style,
-                                                const std::string& method) {
+absl::StatusOr<TranslatedClip> ApplyMeanOffset(const StyleMeans& m,
+                                               const LabeledClip& source,
+                                               int target_style,
+                                               const std::string& method) {
   absl::Status s = CheckStyleSeen(m, source.style, "source", method);
   if (s.ok()) s = CheckStyleSeen(m, target_style, "target", method);
   if (!s.ok()) return s;
   const Eigen::RowVectorXd offset =
       m.mean.row(target_style) - m.mean.row(source.style);
-  return Eigen::MatrixXd(source.frames.rowwise() + offset);
+  return TranslatedClip{Eigen::MatrixXd(source.frames.rowwise() + offset), {}};
 }
 
 class MeanOffsetMethod final : public RivalBase {
@@ -82,7 +82,7 @@ class MeanOffsetMethod final : public RivalBase {
     means_ = ComputeStyleMeans(clips, num_styles);
     return absl::OkStatus();
   }
-  absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,
+  absl::StatusOr<TranslatedClip> Translate(const LabeledClip& source,
                                             int target_style) const override {
     absl::Status s = CheckSource(source, target_style);
     if (!s.ok()) return s;
@@ -122,17 +122,17 @@ class AffineMethod final : public RivalBase {
     return absl::OkStatus();
   }
 
-  absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,
+  absl::StatusOr<TranslatedClip> Translate(const LabeledClip& source,
                                             int target_style) const override {
     absl::Status s = CheckSource(source, target_style);
     if (!s.ok()) return s;
-    if (source.style == target_style) return source.frames;
+    if (source.style == target_style) return TranslatedClip{source.frames, {}};
     absl::StatusOr<AffineMap> map = MapFor(source.style, target_style);
     if (!map.ok()) return map.status();
     if (map->fallback) {
       return ApplyMeanOffset(means_, source, target_style, name());
     }
-    return Eigen::MatrixXd((source.frames * map->m).rowwise() + map->b);
+    return TranslatedClip{Eigen::MatrixXd((source.frames * map->m).rowwise() + map->b), {}};
   }
 
   std::vector<std::string> notes() const override {
@@ -237,7 +237,7 @@ class BilinearMethod final : public RivalBase {
     return absl::OkStatus();
   }
 
-  absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,
+  absl::StatusOr<TranslatedClip> Translate(const LabeledClip& source,
                                             int target_style) const override {
     absl::Status s = CheckSource(source, target_style);
     if (!s.ok()) return s;
@@ -257,7 +257,7 @@ class BilinearMethod final : public RivalBase {
     const Eigen::VectorXd out = a_[target_style] * b;
     const Eigen::MatrixXd sampled = Eigen::Map<const Eigen::MatrixXd>(
         out.data(), time_samples_, kClipColumns);
-    return motion::ResampleLinear(sampled, static_cast<int>(source.frames.rows()));
+    return TranslatedClip{motion::ResampleLinear(sampled, static_cast<int>(source.frames.rows())), {}};
   }
 
   std::vector<std::string> notes() const override { return notes_; }

@@ -61,6 +61,17 @@ struct LabeledClip {
   Eigen::MatrixXd root;
 };
 
+// What a method returns: the translated postures and, for methods that move
+// the body over the ground themselves (the product's contact-keeping root),
+// its root trajectory.
+struct TranslatedClip {
+  // #frames by 34 template-space postures.
+  Eigen::MatrixXd frames;
+  // #frames by 2 root in template units, or empty: the source's root
+  // (resampled to frames.rows() when the method changed the timing).
+  Eigen::MatrixXd root;
+};
+
 class TranslationMethod {
  public:
   virtual ~TranslationMethod() = default;
@@ -76,12 +87,12 @@ class TranslationMethod {
                              int num_styles, int num_contents) = 0;
 
   // The source clip (its style and content set) rendered in target_style:
-  // #frames by 34, as many frames as the source unless the method also
+  // #frames by 34 postures (and maybe a root), as many frames as the source unless the method also
   // changes timing (the NNSF `timing` option). Errors: not trained (kFailedPrecondition), a bad
   // source clip or target style (kInvalidArgument), or a style the training
   // data never showed (kFailedPrecondition).
-  virtual absl::StatusOr<Eigen::MatrixXd> Translate(const LabeledClip& source,
-                                                    int target_style) const = 0;
+  virtual absl::StatusOr<TranslatedClip> Translate(const LabeledClip& source,
+                                                   int target_style) const = 0;
 
   // Human-readable remarks gathered so far (e.g. "affine 3->5: no shared
   // content, used mean offset"), in the order they arose.

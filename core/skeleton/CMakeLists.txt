@@ -6,6 +6,8 @@ toonstyle_add_library(skeleton
     proportion.cc
     unify.cc
     feature_map.cc
+    bones.cc
+    contacts.cc
   PUBLIC_DEPS
     Eigen3::Eigen
     absl::status

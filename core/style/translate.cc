@@ -5,19 +5,13 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "core/factorization/sparse_coding.h"
-#include "core/motion/resample.h"
 #include "core/style/factor_training.h"
+#include "core/style/placement.h"
 #include "core/style/style_model.h"
+#include "core/skeleton/bones.h"
 
 namespace toonstyle::style {
 namespace {
-
-// Sum of bone lengths: a size measure to scale root motion between bodies.
-double BodySize(const BodyProportion& p) {
-  double s = 0;
-  for (int j = 1; j < kNumJoints; ++j) s += p.bone_length[j];
-  return s;
-}
 
 struct Encoded {
   UnifiedSequence unified;
@@ -109,18 +103,26 @@ absl::StatusOr<TranslateResult> Translate(const StyleModel& model,
   absl::StatusOr<TranslatedFeatures> tf = TranslateFeatures(
       model.factors, tempo, model.moments, topts, e->features, *src, *tgt, source.fps > 0 ? source.fps : 30.0);
   if (!tf.ok()) return tf.status();
-  const Eigen::MatrixXd templ = FromFeatures(model.feature_map, tf->X);
+  const Eigen::MatrixXd raw = FromFeatures(model.feature_map, tf->X);
 
-  // Root motion: the source's trajectory, its displacement scaled by the
-  // size ratio of the two bodies (in their own units).
-  const double ratio =
-      BodySize(model.proportions[*tgt]) / BodySize(model.proportions[*src]);
-  Eigen::MatrixXd root = e->unified.root;
-  if (root.rows() != templ.rows()) root = motion::ResampleLinear(root, static_cast<int>(templ.rows()));
-  const Eigen::RowVector2d origin = root.row(0);
-  for (Eigen::Index f = 0; f < root.rows(); ++f) {
-    root.row(f) = origin + (root.row(f) - origin) * ratio;
-  }
+  // A body on the ground (placement.h): bones at most their template length,
+  // the source's foot contacts kept. The root is handled in template units
+  // (relative to frame 0, divided by the source's standing height, y up) and
+  // mapped back with the target's height, so a taller target travels
+  // farther.
+  const double fps = source.fps > 0 ? source.fps : 30.0;
+  const double flip = e->unified.original_space == CoordinateSpace::kImage ? -1.0 : 1.0;
+  const Eigen::MatrixXd& src_root = e->unified.root;
+  const Eigen::RowVector2d origin = src_root.row(0);
+  const double h_src = StandingHeight(model.proportions[*src]);
+  const double h_tgt = StandingHeight(model.proportions[*tgt]);
+  Eigen::MatrixXd root_t = (src_root.rowwise() - origin) / h_src;
+  root_t.col(1) *= flip;
+  const PlacedClip placed = PlaceTranslation(raw, e->unified.templ.points, root_t, fps);
+  const Eigen::MatrixXd& templ = placed.points;
+  Eigen::MatrixXd root = placed.root * h_tgt;
+  root.col(1) *= flip;
+  root.rowwise() += origin;
 
   absl::StatusOr<Unifier> target = Unifier::Create(model.proportions[*tgt]);
   if (!target.ok()) return target.status();

@@ -57,13 +57,14 @@ TEST(EvalQuick, BandaiTableHasEveryMethodAndCopyIsTheSanityRow) {
   // Progress (folds, eta) and the table, whose header starts "method".
   EXPECT_NE(r.output.find("folds"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("eta"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("NNSF ran 60/60/60 iterations"), std::string::npos) << r.output;
   std::vector<std::string> lines = absl::StrSplit(r.output, '\n');
   size_t head = 0;
   while (head < lines.size() && lines[head].rfind("method ", 0) != 0) ++head;
   ASSERT_LT(head, lines.size()) << "no table header in:\n" << r.output;
   const std::vector<std::string> table(lines.begin() + head, lines.end());
-  for (const char* col : {"method", "rmse", "sep", "error", "ratio", "SRA", "CRA", "hmean", "fd",
-                          "train_s", "transl_ms"}) {
+  for (const char* col : {"method", "error", "ratio", "angle", "aratio", "gate", "SRA2", "CRA2", "top1",
+                          "rank", "score", "SRA", "CRA", "hmean", "fd", "rmse", "sep", "train_s", "ms"}) {
     EXPECT_NE(table[0].find(col), std::string::npos) << "table header lacks " << col << ":\n" << r.output;
   }
   for (const char* m : {"copy", "mean_offset", "affine", "bilinear", "nmf", "nnsf_paper",
@@ -84,9 +85,16 @@ TEST(EvalQuick, BandaiTableHasEveryMethodAndCopyIsTheSanityRow) {
   ASSERT_FALSE(rows.empty());
   ASSERT_TRUE(rows.count("copy@0")) << "results.csv has no copy row";
   const auto& copy = rows.at("copy@0");
+  // On both classifiers, in retrieval and through the gate.
   EXPECT_EQ(Num(copy, "sra"), 0.0);
   EXPECT_EQ(Num(copy, "cra"), 1.0);
+  EXPECT_EQ(Num(copy, "sra2"), 0.0);
+  EXPECT_EQ(Num(copy, "cra2"), 1.0);
+  EXPECT_EQ(Num(copy, "top1"), 0.0);
+  EXPECT_EQ(Num(copy, "gate"), 1.0);
+  EXPECT_EQ(Num(copy, "score"), 0.0);
   EXPECT_DOUBLE_EQ(Num(copy, "ratio"), 1.0);
+  EXPECT_DOUBLE_EQ(Num(copy, "angle_ratio"), 1.0);
   EXPECT_GT(Num(copy, "translations"), 0);
   EXPECT_EQ(Num(copy, "failures"), 0);
   // Every rank of the quick sweep has a row per NNSF method, with metrics in range.
@@ -95,20 +103,66 @@ TEST(EvalQuick, BandaiTableHasEveryMethodAndCopyIsTheSanityRow) {
       const std::string key = std::string(m) + "@" + k;
       ASSERT_TRUE(rows.count(key)) << "results.csv has no row " << key;
       const auto& row = rows.at(key);
-      for (const char* metric : {"sra", "cra", "separability"}) {
+      for (const char* metric : {"sra", "cra", "sra2", "cra2", "top1", "gate", "score", "separability"}) {
         EXPECT_GE(Num(row, metric), 0.0) << key << " " << metric;
         EXPECT_LE(Num(row, metric), 1.0) << key << " " << metric;
       }
       EXPECT_GT(Num(row, "error"), 0.0) << key;
+      EXPECT_GT(Num(row, "angle_error"), 0.0) << key;
       EXPECT_GT(Num(row, "rmse"), 0.0) << key;
       EXPECT_EQ(Num(row, "failures"), 0) << key;
     }
   }
   // The real held-out clips bound what the classifiers can recognize; they
   // must be recognized far better than chance (15 styles, 16 contents).
+  // The project's default is a skeleton on the ground in every translation.
+  EXPECT_EQ(Num(rows.at("nnsf_best@16"), "gate"), 1.0);
+  EXPECT_EQ(Num(rows.at("nnsf_best@16"), "stretch"), 0.0);
   ASSERT_TRUE(rows.count("real@0"));
   EXPECT_GT(Num(rows.at("real@0"), "sra"), 0.3);
   EXPECT_GT(Num(rows.at("real@0"), "cra"), 0.3);
+  EXPECT_GT(Num(rows.at("real@0"), "cra2"), 0.3);
+  fs::remove_all(out);
+}
+
+// --export_translations: one .npy per translation (template space, 34
+// columns) with its root, and an index naming method, clips and styles.
+TEST(EvalQuick, ExportWritesEveryTranslationWithAnIndex) {
+  const std::string bandai = TOONSTYLE_SHARED_FILE("data/bandai1");
+  const fs::path out = fs::temp_directory_path() / ("toonstyle_eval_export_" + std::to_string(getpid()));
+  fs::remove_all(out);
+  const CommandResult r = RunCommand({TOONSTYLE_EVAL_BIN, "--data", bandai, "--out", (out / "report").string(),
+                                      "--quick", "--methods", "copy,nnsf_best", "--max_folds", "3",
+                                      "--ranks", "4", "--export_translations", (out / "tr").string()},
+                                     {}, 600);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream index(out / "tr" / "index.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(index, line));
+  EXPECT_EQ(line, "method,rank,file,source,source_style,target_style,content,held_out,fps,gate");
+  int rows = 0;
+  std::map<std::string, int> per_method;
+  while (std::getline(index, line)) {
+    const std::vector<std::string> cells = absl::StrSplit(line, ',');
+    ASSERT_EQ(cells.size(), 10u) << line;
+    ++rows;
+    ++per_method[cells[0]];
+    const fs::path npy = out / "tr" / cells[2];
+    ASSERT_TRUE(fs::exists(npy)) << npy;
+    fs::path root = npy;
+    root.replace_extension(".root.npy");
+    EXPECT_TRUE(fs::exists(root)) << root;
+    // The .npy header names the shape (#frames, 34).
+    std::ifstream f(npy, std::ios::binary);
+    std::string head(128, '\0');
+    f.read(head.data(), 128);
+    EXPECT_NE(head.find(", 34)"), std::string::npos) << head;
+    EXPECT_EQ(cells[4], "normal") << line;
+    EXPECT_NE(cells[5], "normal") << line;
+    EXPECT_FALSE(cells[7].empty()) << line;
+  }
+  EXPECT_EQ(per_method["copy"], per_method["nnsf_best"]);
+  EXPECT_GE(rows, 6);
   fs::remove_all(out);
 }
 

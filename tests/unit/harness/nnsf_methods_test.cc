@@ -19,6 +19,12 @@
 namespace toonstyle::harness {
 namespace {
 
+// The postures of a translation (the tests compare frames).
+absl::StatusOr<Eigen::MatrixXd> Frames(absl::StatusOr<TranslatedClip> t) {
+  if (!t.ok()) return t.status();
+  return std::move(t->frames);
+}
+
 using ::testing::HasSubstr;
 
 constexpr double kPi = std::numbers::pi;
@@ -52,8 +58,12 @@ std::vector<LabeledClip> TrainingClips() {
   return clips;
 }
 
+// These clips are signals, not bodies: the tests check the transfer itself,
+// so the placement on the template skeleton (tested on a body in
+// NnsfMethod.PlacedTranslationIsASkeletonOnTheGround) is off.
 NnsfMethodOptions FastOptions(const std::string& mode) {
   NnsfMethodOptions o;
+  o.place = false;
   o.name = "nnsf_" + mode;
   o.nnsf.mode = mode;
   o.nnsf.rank = 6;
@@ -86,7 +96,7 @@ TEST(NnsfMethod, TrainsAndTranslatesInPaperAndAlignedModes) {
     EXPECT_TRUE(method->notes().empty()) << mode;  // nothing clipped: features in [0.5, 2.5]
     for (int m = 0; m < 2; ++m) {
       const LabeledClip src = MakeClip(0, m, 0.3);  // not a training clip
-      absl::StatusOr<Eigen::MatrixXd> t = method->Translate(src, 1);
+      absl::StatusOr<Eigen::MatrixXd> t = Frames(method->Translate(src, 1));
       ASSERT_TRUE(t.ok()) << mode << ": " << t.status();
       ASSERT_EQ(t->rows(), src.frames.rows()) << mode;
       ASSERT_EQ(t->cols(), kClipColumns) << mode;
@@ -97,7 +107,7 @@ TEST(NnsfMethod, TrainsAndTranslatesInPaperAndAlignedModes) {
       const double before = (MeanPosture(src.frames) - BaseRow(1)).norm();
       const double after = (MeanPosture(*t) - BaseRow(1)).norm();
       EXPECT_LT(after, (mode == "aligned" ? 0.3 : 1.0) * before) << mode << ", content " << m;
-      absl::StatusOr<Eigen::MatrixXd> back = method->Translate(MakeClip(1, m), 0);
+      absl::StatusOr<Eigen::MatrixXd> back = Frames(method->Translate(MakeClip(1, m), 0));
       ASSERT_TRUE(back.ok()) << mode << ": " << back.status();
       EXPECT_EQ(back->rows(), 2 * kFrames0) << mode;  // no timing: the source's length
       absl::StatusOr<Eigen::MatrixXd> codes = method->Codes(src);
@@ -115,15 +125,15 @@ TEST(NnsfMethod, TimingWarpsTheClipByTheStylesTempo) {
   o.nnsf.timing = true;
   auto method = MakeNnsfMethod(o);
   ASSERT_TRUE(method->Train(TrainingClips(), 2, 2).ok());
-  absl::StatusOr<Eigen::MatrixXd> slower = method->Translate(MakeClip(0, 1), 1);
+  absl::StatusOr<Eigen::MatrixXd> slower = Frames(method->Translate(MakeClip(0, 1), 1));
   ASSERT_TRUE(slower.ok()) << slower.status();
   EXPECT_EQ(slower->rows(), 2 * kFrames0);  // style 1 takes twice as long
   EXPECT_EQ(slower->cols(), kClipColumns);
   EXPECT_TRUE(slower->allFinite());
-  absl::StatusOr<Eigen::MatrixXd> faster = method->Translate(MakeClip(1, 0), 0);
+  absl::StatusOr<Eigen::MatrixXd> faster = Frames(method->Translate(MakeClip(1, 0), 0));
   ASSERT_TRUE(faster.ok()) << faster.status();
   EXPECT_EQ(faster->rows(), kFrames0);
-  absl::StatusOr<Eigen::MatrixXd> same = method->Translate(MakeClip(0, 0), 0);
+  absl::StatusOr<Eigen::MatrixXd> same = Frames(method->Translate(MakeClip(0, 0), 0));
   ASSERT_TRUE(same.ok()) << same.status();
   EXPECT_EQ(same->rows(), kFrames0);
 }
@@ -181,9 +191,9 @@ TEST(NnsfMethod, MethodsDifferingOnlyInTransferShareTrainingButTranslateDifferen
   EXPECT_EQ(codes->training_rmse(), residual->training_rmse());
 
   const LabeledClip src = MakeClip(0, 1, 0.5);
-  absl::StatusOr<Eigen::MatrixXd> a = codes->Translate(src, 1);
-  absl::StatusOr<Eigen::MatrixXd> b = residual->Translate(src, 1);
-  absl::StatusOr<Eigen::MatrixXd> c = codes_again->Translate(src, 1);
+  absl::StatusOr<Eigen::MatrixXd> a = Frames(codes->Translate(src, 1));
+  absl::StatusOr<Eigen::MatrixXd> b = Frames(residual->Translate(src, 1));
+  absl::StatusOr<Eigen::MatrixXd> c = Frames(codes_again->Translate(src, 1));
   ASSERT_TRUE(a.ok()) << a.status();
   ASSERT_TRUE(b.ok()) << b.status();
   ASSERT_TRUE(c.ok()) << c.status();
@@ -196,7 +206,7 @@ TEST(NnsfMethod, MethodsDifferingOnlyInTransferShareTrainingButTranslateDifferen
   EXPECT_TRUE(*ua == *ub);
 
   // Residual transfer into the source's own style keeps the source.
-  absl::StatusOr<Eigen::MatrixXd> own = residual->Translate(src, 0);
+  absl::StatusOr<Eigen::MatrixXd> own = Frames(residual->Translate(src, 0));
   ASSERT_TRUE(own.ok()) << own.status();
   EXPECT_LT((*own - src.frames).cwiseAbs().maxCoeff(), 1e-12);
 }
@@ -216,7 +226,7 @@ TEST(NnsfMethod, DifferentTrainingOptionsAreNotServedFromTheCache) {
   ASSERT_TRUE(c6.ok() && c4.ok());
   EXPECT_EQ(c6->cols(), 6);
   EXPECT_EQ(c4->cols(), 4);
-  absl::StatusOr<Eigen::MatrixXd> t6 = m6->Translate(src, 1), ta = ma->Translate(src, 1);
+  absl::StatusOr<Eigen::MatrixXd> t6 = Frames(m6->Translate(src, 1)), ta = Frames(ma->Translate(src, 1));
   ASSERT_TRUE(t6.ok() && ta.ok());
   EXPECT_GT((*t6 - *ta).norm(), 1e-9);
   // Other data: another training, too.
@@ -235,7 +245,7 @@ TEST(NnsfMethod, IndependentNmfTrainsAndTranslates) {
   ASSERT_TRUE(method->Train(TrainingClips(), 2, 2).ok());
   EXPECT_TRUE(std::isfinite(method->training_rmse()));
   EXPECT_LT(method->training_rmse(), 0.1);
-  absl::StatusOr<Eigen::MatrixXd> t = method->Translate(MakeClip(0, 0), 1);
+  absl::StatusOr<Eigen::MatrixXd> t = Frames(method->Translate(MakeClip(0, 0), 1));
   ASSERT_TRUE(t.ok()) << t.status();
   EXPECT_EQ(t->rows(), kFrames0);
   EXPECT_TRUE(t->allFinite());

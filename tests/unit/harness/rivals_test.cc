@@ -16,6 +16,12 @@
 namespace toonstyle::harness {
 namespace {
 
+// The postures of a translation (the tests compare frames).
+absl::StatusOr<Eigen::MatrixXd> Frames(absl::StatusOr<TranslatedClip> t) {
+  if (!t.ok()) return t.status();
+  return std::move(t->frames);
+}
+
 using ::testing::HasSubstr;
 
 // Uniform in [-1, 1) from mt19937's raw output (portable across libraries).
@@ -59,7 +65,7 @@ TEST(Rivals, CopyReturnsTheSourceExactly) {
   EXPECT_EQ(copy->name(), "copy");
   const LabeledClip src = Clip(SmoothClip(12, 1), 0, 0);
   ASSERT_TRUE(copy->Train({src, Clip(SmoothClip(9, 2), 1, 0)}, 2, 1).ok());
-  absl::StatusOr<Eigen::MatrixXd> out = copy->Translate(src, 1);
+  absl::StatusOr<Eigen::MatrixXd> out = Frames(copy->Translate(src, 1));
   ASSERT_TRUE(out.ok()) << out.status();
   EXPECT_TRUE(*out == src.frames);
 }
@@ -78,7 +84,7 @@ TEST(Rivals, MeanOffsetRecoversPureOffsetStylesExactly) {
   // An unseen clip in style 0: its style-2 rendering is a pure re-offset.
   const Eigen::MatrixXd content = SmoothClip(17, 99);
   const LabeledClip src = Clip(content.rowwise() + offsets.row(0), 0, 1);
-  absl::StatusOr<Eigen::MatrixXd> out = method->Translate(src, 2);
+  absl::StatusOr<Eigen::MatrixXd> out = Frames(method->Translate(src, 2));
   ASSERT_TRUE(out.ok()) << out.status();
   const Eigen::MatrixXd want = content.rowwise() + offsets.row(2);
   EXPECT_LT((*out - want).cwiseAbs().maxCoeff(), 1e-12);
@@ -122,7 +128,7 @@ TEST(Rivals, AffineRecoversPlantedMapOnHeldOutContent) {
   const Eigen::MatrixXd want = (d.held_out.frames * d.m).rowwise() + d.b;
   auto exact = MakeAffine(1e-10);
   ASSERT_TRUE(exact->Train(d.clips, 2, 4).ok());
-  absl::StatusOr<Eigen::MatrixXd> out = exact->Translate(d.held_out, 1);
+  absl::StatusOr<Eigen::MatrixXd> out = Frames(exact->Translate(d.held_out, 1));
   ASSERT_TRUE(out.ok()) << out.status();
   ASSERT_EQ(out->rows(), d.held_out.frames.rows());
   EXPECT_LT((*out - want).cwiseAbs().maxCoeff(), 1e-5);
@@ -130,7 +136,7 @@ TEST(Rivals, AffineRecoversPlantedMapOnHeldOutContent) {
   auto ridged = MakeAffine();
   EXPECT_EQ(ridged->name(), "affine");
   ASSERT_TRUE(ridged->Train(d.clips, 2, 4).ok());
-  absl::StatusOr<Eigen::MatrixXd> near = ridged->Translate(d.held_out, 1);
+  absl::StatusOr<Eigen::MatrixXd> near = Frames(ridged->Translate(d.held_out, 1));
   ASSERT_TRUE(near.ok()) << near.status();
   const double shift = (want - d.held_out.frames).norm();
   EXPECT_LT((*near - want).norm(), 0.05 * shift);
@@ -145,8 +151,8 @@ TEST(Rivals, AffineFallsBackToMeanOffsetWithoutSharedContent) {
   ASSERT_TRUE(affine->Train(clips, 2, 2).ok());
   ASSERT_TRUE(offset->Train(clips, 2, 2).ok());
   const LabeledClip src = Clip(SmoothClip(8, 3), 0, 1);
-  absl::StatusOr<Eigen::MatrixXd> a = affine->Translate(src, 1);
-  absl::StatusOr<Eigen::MatrixXd> o = offset->Translate(src, 1);
+  absl::StatusOr<Eigen::MatrixXd> a = Frames(affine->Translate(src, 1));
+  absl::StatusOr<Eigen::MatrixXd> o = Frames(offset->Translate(src, 1));
   ASSERT_TRUE(a.ok() && o.ok());
   EXPECT_TRUE(*a == *o);
   ASSERT_EQ(affine->notes().size(), 1u);
@@ -184,8 +190,8 @@ TEST(Rivals, BilinearFillsHeldOutCellAndBeatsMeanOffset) {
   ASSERT_TRUE(offset->Train(clips, kStyles, kContents).ok());
   const LabeledClip src = Clip(BilinearCell(0, 3), 0, 3);
   const Eigen::MatrixXd truth = BilinearCell(2, 3);
-  absl::StatusOr<Eigen::MatrixXd> out = bilinear->Translate(src, 2);
-  absl::StatusOr<Eigen::MatrixXd> base = offset->Translate(src, 2);
+  absl::StatusOr<Eigen::MatrixXd> out = Frames(bilinear->Translate(src, 2));
+  absl::StatusOr<Eigen::MatrixXd> base = Frames(offset->Translate(src, 2));
   ASSERT_TRUE(out.ok()) << out.status();
   ASSERT_TRUE(base.ok()) << base.status();
   const double rel = (*out - truth).norm() / truth.norm();
@@ -201,7 +207,7 @@ TEST(Rivals, BilinearKeepsSourceFrameCountAndNotesDimCap) {
   EXPECT_THAT(bilinear->notes()[0], HasSubstr("capped at 5"));
   EXPECT_THAT(bilinear->notes()[1], HasSubstr("ALS sweeps"));
   absl::StatusOr<Eigen::MatrixXd> out =
-      bilinear->Translate(Clip(SmoothClip(21, 5), 1, 0), 3);
+      Frames(bilinear->Translate(Clip(SmoothClip(21, 5), 1, 0), 3));
   ASSERT_TRUE(out.ok()) << out.status();
   EXPECT_EQ(out->rows(), 21);
   EXPECT_EQ(out->cols(), kClipColumns);
@@ -261,13 +267,13 @@ TEST(Rivals, TrainingAndTranslationAreDeterministic) {
     auto a1 = MakeAffine(), a2 = MakeAffine();
     ASSERT_TRUE(a1->Train(d.clips, 2, 4).ok());
     ASSERT_TRUE(a2->Train(d.clips, 2, 4).ok());
-    EXPECT_TRUE(*a1->Translate(d.held_out, 1) == *a2->Translate(d.held_out, 1));
+    EXPECT_TRUE(a1->Translate(d.held_out, 1)->frames == a2->Translate(d.held_out, 1)->frames);
     auto b1 = MakeBilinear(kJ, kT), b2 = MakeBilinear(kJ, kT);
     ASSERT_TRUE(b1->Train(bil, kStyles, kContents).ok());
     ASSERT_TRUE(b2->Train(bil, kStyles, kContents).ok());
     const LabeledClip src = Clip(BilinearCell(1, 2), 1, 2);
-    EXPECT_TRUE(*b1->Translate(src, 0) == *b2->Translate(src, 0));
-    EXPECT_TRUE(*b1->Translate(src, 0) == *b1->Translate(src, 0));
+    EXPECT_TRUE(b1->Translate(src, 0)->frames == b2->Translate(src, 0)->frames);
+    EXPECT_TRUE(b1->Translate(src, 0)->frames == b1->Translate(src, 0)->frames);
   }
 }
 
@@ -279,7 +285,7 @@ TEST(Rivals, AffineTranslatesConcurrentlyWithSameResult) {
   std::vector<std::thread> threads;
   for (int i = 0; i < 4; ++i) {
     threads.emplace_back([&, i] {
-      absl::StatusOr<Eigen::MatrixXd> out = affine->Translate(d.held_out, 1);
+      absl::StatusOr<Eigen::MatrixXd> out = Frames(affine->Translate(d.held_out, 1));
       if (out.ok()) results[i] = *out;
     });
   }
