@@ -6,5 +6,7 @@ toonstyle_add_test(toonstyle_io_test
     char_cfg_test.cc
     rig_clip_test.cc
     bvh_import_rigs_test.cc
+    bvh_synthetic_test.cc
   DEPS
-    toonstyle::io)
+    toonstyle::io
+    toonstyle::test_bvh)
