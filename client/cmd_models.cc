@@ -17,8 +17,15 @@ constexpr char kModelsUsage[] =
 constexpr char kTranslateUsage[] =
     "usage: toonstyle translate --model M --source FILE.json --from CHAR\n"
     "                           --to CHAR -o OUT.json [flags]\n"
-    "Re-styles a clip: the source's motion codes with the target character's\n"
-    "style weights (X~ = U_src V_tgt), in the target's proportions.\n"
+    "Re-styles a clip: the source's motion in the target character's style,\n"
+    "as the model was trained to translate (models show NAME: mode and\n"
+    "transfer). The project's default (mode aligned, transfer\n"
+    "residual_moments) moves each feature's mean and spread by the two\n"
+    "characters' offsets and adds the mean-free change of the NNSF codes\n"
+    "(X_src + U_src (V_tgt - V_src), smoothed over 0.1 s); --mode paper gives\n"
+    "the paper's code swap X~ = U_src V_tgt. Every result is re-posed on the\n"
+    "target's bone lengths, with the source's feet on the ground where it\n"
+    "had them, in the target's proportions.\n"
     "  --version V           model version (default: latest)\n"
     "  --encode-iter N       encoding iterations (default: the model's)\n"
     "  --template-out PATH   also write the result in template space\n";

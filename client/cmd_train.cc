@@ -7,6 +7,8 @@
 #include <iostream>
 
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "core/factorization/nnsf_options.h"
 #include "client/commands.h"
 #include "client/interrupt.h"
 #include "client/train_watch.h"
@@ -18,9 +20,10 @@ constexpr char kTrainUsage[] =
     "usage: toonstyle train --dataset D --model M [flags]\n"
     "Starts NNSF training (a new version of model M) and follows it.\n"
     "  --mode M              paper | coupled | proximal | aligned (default: the\n"
-    "                        project's best: aligned with transfer moments)\n"
+    "                        project's best: aligned, transfer residual_moments,\n"
+    "                        smooth 0.1)\n"
     "  --transfer T          codes (paper: U_src V_tgt) | residual | moments |\n"
-    "                        residual_moments\n"
+    "                        residual_moments | angles | code_moments\n"
     "  --timing on|off       warp time by the characters' tempo\n"
     "  --smooth S            smooth codes over S seconds (Gaussian sigma)\n"
     "  --gamma G             proximity weight (mode proximal)\n"
@@ -211,10 +214,11 @@ absl::StatusOr<v1::TrainRequest> TrainRequestFromArgs(const Args& args) {
   // Empty mode = the server's default (the project's best translation).
   o->set_mode(args.GetOr("mode", ""));
   const std::string transfer = args.GetOr("transfer", "");
-  if (!transfer.empty() && transfer != "codes" && transfer != "residual" &&
-      transfer != "moments" && transfer != "residual_moments") {
-    return absl::InvalidArgumentError(
-        "--transfer: codes, residual, moments or residual_moments, got '" + transfer + "'");
+  bool known = transfer.empty();
+  for (const char* t : nnsf::kTransfers) known = known || transfer == t;
+  if (!known) {
+    return absl::InvalidArgumentError("--transfer: one of " + absl::StrJoin(nnsf::kTransfers, ", ") +
+                                      ", got '" + transfer + "'");
   }
   o->set_transfer(transfer);
   if (args.Has("timing")) {

@@ -7,45 +7,29 @@
 #include <limits>
 
 #include "core/motion/dtw.h"
+#include "core/skeleton/bones.h"
 #include "core/skeleton/joints.h"
 
 namespace toonstyle::eval {
 namespace {
 
-// (bone, reference bone) of each relative angle; a bone is named by the
-// joint it ends at.
-constexpr std::array<std::pair<int, int>, kNumRelativeAngles> kPairs = [] {
-  std::array<std::pair<int, int>, kNumRelativeAngles> out{};
+// The relative angles are JointAngles' columns without the root and the
+// trunk's absolute angle.
+constexpr std::array<int, kNumRelativeAngles> kColumns = [] {
+  std::array<int, kNumRelativeAngles> out{};
   int n = 0;
-  const int spine = Index(Joint::kSpine);
   for (int b = 1; b < kNumJoints; ++b) {
-    if (b == spine) continue;
-    const int parent = kJointParents[b];
-    out[n++] = {b, parent == 0 ? spine : parent};
+    if (b != Index(Joint::kSpine)) out[n++] = b;
   }
   return out;
 }();
 
-double BoneAngle(const Eigen::MatrixXd& p, Eigen::Index f, int b) {
-  const int q = kJointParents[b];
-  const double dx = p(f, 2 * b) - p(f, 2 * q), dy = p(f, 2 * b + 1) - p(f, 2 * q + 1);
-  return dx == 0 && dy == 0 ? 0.0 : std::atan2(dy, dx);
-}
-
-double Wrap(double a) {
-  a = std::remainder(a, 2 * M_PI);
-  return a <= -M_PI ? a + 2 * M_PI : a;
-}
-
 }  // namespace
 
 Eigen::MatrixXd RelativeAngles(const Eigen::MatrixXd& postures) {
+  const Eigen::MatrixXd all = JointAngles(postures);
   Eigen::MatrixXd out(postures.rows(), kNumRelativeAngles);
-  for (Eigen::Index f = 0; f < postures.rows(); ++f) {
-    for (int i = 0; i < kNumRelativeAngles; ++i) {
-      out(f, i) = Wrap(BoneAngle(postures, f, kPairs[i].first) - BoneAngle(postures, f, kPairs[i].second));
-    }
-  }
+  for (int i = 0; i < kNumRelativeAngles; ++i) out.col(i) = all.col(kColumns[i]);
   return out;
 }
 

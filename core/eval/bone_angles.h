@@ -4,11 +4,11 @@
 // statistics decide them.
 //
 // A posture row is [x^1, y^1, ..., x^17, y^17] (core/skeleton/joints.h). Its
-// 15 relative angles are the angle of each bone's 2D direction minus that of
-// its reference bone: the bone ending at its parent joint (the thigh against
-// the pelvis-hip bone, the forearm against the upper arm, ...), and the
-// pelvis-spine bone for the two pelvis-hip bones; the pelvis-spine bone
-// itself has no reference. So a rigid rotation of a whole clip leaves every
+// 15 relative angles are the joint angles of core/skeleton/bones.h without
+// the trunk's absolute angle: each bone's 2D direction minus that of its
+// reference bone (the bone ending at its parent joint: the thigh against the
+// pelvis-hip bone, the forearm against the upper arm, ...; the pelvis-spine
+// bone for the two pelvis-hip bones). So a rigid rotation of a whole clip leaves every
 // relative angle unchanged, and so does any change of bone lengths.
 //
 // AngleFeatures writes each relative angle as a unit vector (cos, sin): a

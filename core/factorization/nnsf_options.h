@@ -36,7 +36,7 @@ enum class InitMethod {
 
 // The mode names NnsfOptions::mode accepts, and the transfer names.
 inline constexpr const char* kModes[] = {"paper", "coupled", "proximal", "aligned"};
-inline constexpr const char* kTransfers[] = {"codes", "residual", "moments", "residual_moments"};
+inline constexpr const char* kTransfers[] = {"codes", "residual", "moments", "residual_moments", "angles", "code_moments"};
 
 struct NnsfOptions {
   // Which reading to run (nnsf.md sections 2-5, and section 5's options):
@@ -62,7 +62,12 @@ struct NnsfOptions {
   //               the codes do not explain, only the style difference moves;
   //   "moments"   per-feature mean and spread moved by the characters'
   //               offsets (core/style/factor_training.h);
-  //   "residual_moments"  moments plus the mean-free residual delta.
+  //   "residual_moments"  moments plus the mean-free residual delta;
+  //   "angles"    per-joint-angle mean and spread moved by the characters'
+  //               offsets; bones keep their lengths (style_statistics.h);
+  //   "code_moments"  the codes' per-component mean and spread moved by the
+  //               characters' offsets (AdaIN on the factorization, after
+  //               Aberman et al. 2020), X~ = X_src + U' V_tgt - U V_src.
   std::string transfer = "codes";
   // Warp time by the tempo model (per character log-duration offsets fitted
   // on clips of shared motion classes): style lives partly in tempo.

@@ -15,7 +15,8 @@ namespace toonstyle::harness {
 std::vector<std::string> AllMethodNames() {
   return {"copy",          "mean_offset",   "affine",      "bilinear",
           "nmf",           "nnsf_paper",    "nnsf_coupled", "nnsf_proximal",
-          "nnsf_aligned",  "nnsf_timing",   "nnsf_residual", "nnsf_best"};
+          "nnsf_aligned",  "nnsf_timing",   "nnsf_residual", "nnsf_best",
+          "ablation_moments"};
 }
 
 absl::StatusOr<nnsf::NnsfOptions> NnsfOptionsFor(const std::string& name,
@@ -43,6 +44,12 @@ absl::StatusOr<nnsf::NnsfOptions> NnsfOptionsFor(const std::string& name,
     o.mode = best.mode;
     o.transfer = best.transfer;
     o.timing = best.timing;
+    o.smooth_seconds = best.smooth_seconds;
+  } else if (name == "ablation_moments") {
+    // The default without what the factorization adds: its moment transfer
+    // alone (which reads no codes).
+    o.mode = style::DefaultTranslationOptions().mode;
+    o.transfer = "moments";
   } else if (absl::StartsWith(name, "nnsf:")) {
     // nnsf:<mode>[+residual][+codes][+timing][+smooth=S][+gamma=G][+beta=B][+stride=N]
     std::vector<std::string> parts = absl::StrSplit(name.substr(5), '+', absl::SkipEmpty());
@@ -55,7 +62,9 @@ absl::StatusOr<nnsf::NnsfOptions> NnsfOptionsFor(const std::string& name,
       const std::string value = eq == std::string::npos ? "" : p.substr(eq + 1);
       double x = 0;
       const bool num = absl::SimpleAtod(value, &x);
-      if (key == "residual" || key == "codes" || key == "moments" || key == "residual_moments") {
+      bool transfer = false;
+      for (const char* t : nnsf::kTransfers) transfer = transfer || key == t;
+      if (transfer) {
         o.transfer = key;
       } else if (key == "timing") {
         o.timing = true;
@@ -71,7 +80,7 @@ absl::StatusOr<nnsf::NnsfOptions> NnsfOptionsFor(const std::string& name,
         o.align_stride = static_cast<int>(x);
       } else {
         return absl::InvalidArgumentError(absl::StrCat("'", name, "': unknown option '", p,
-                                                       "' (residual, codes, moments, residual_moments, timing, smooth=S, "
+                                                       "' (a transfer: ", absl::StrJoin(nnsf::kTransfers, ", "), "; timing, smooth=S, "
                                                        "gamma=G, beta=B, alpha=A, stride=N)"));
       }
     }

@@ -17,7 +17,9 @@
 //   nnsf:<mode>+<option>...  any other combination, e.g.
 //                   nnsf:aligned+residual_moments+smooth=1
 //   nnsf_best       the project's default (style::DefaultTranslationOptions:
-//                   mode aligned, transfer moments)
+//                   mode aligned, transfer residual_moments, smooth 0.1 s)
+//   ablation_moments  the default without the factorization's part: the
+//                   moment transfer alone (it reads no codes)
 #pragma once
 
 #include <string>

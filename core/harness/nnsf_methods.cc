@@ -22,7 +22,6 @@ namespace toonstyle::harness {
 namespace {
 
 using style::FeatureClip;
-using style::FitMoments;
 using style::OptionsToJson;
 using style::StyleMoments;
 using style::TrainedFactors;
@@ -34,8 +33,7 @@ using style::TranslateFeatures;
 // options differ only in how they translate.
 struct Trained {
   nnsf::NnsfModel model;
-  Eigen::VectorXd tempo;
-  StyleMoments moments;
+  style::StyleStatistics stats;
   std::vector<int> character_of;  // style -> character index, -1 if unseen
   double rmse = std::numeric_limits<double>::quiet_NaN();
   int64_t clipped = 0;
@@ -159,7 +157,7 @@ class NnsfMethod final : public internal::RivalBase {
       return absl::FailedPreconditionError(absl::StrFormat(
           "%s: style %d has no training clips", name(), src < 0 ? source.style : target_style));
     absl::StatusOr<TranslatedFeatures> r = TranslateFeatures(
-        t.model, t.tempo, t.moments, o_.nnsf, Features(source.frames, nullptr), src, tgt, source.fps);
+        t.model, t.stats, o_.feature_map, o_.nnsf, Features(source.frames, nullptr), src, tgt, source.fps);
     if (!r.ok()) return r.status();
     const Eigen::MatrixXd raw = FromFeatures(o_.feature_map, r->X);
     if (!o_.place) return TranslatedClip{raw, {}};
@@ -227,8 +225,8 @@ class NnsfMethod final : public internal::RivalBase {
       }
       out->model.U.resize(num_chars);
       out->model.V.resize(num_chars);
-      out->tempo = Eigen::VectorXd::Zero(num_chars);
-      out->moments = FitMoments(fc, num_chars, num_contents);
+      out->stats = style::FitStyleStatistics(fc, o_.feature_map, num_chars, num_contents);
+      out->stats.tempo = Eigen::VectorXd::Zero(num_chars);
       double rss = 0;
       Eigen::Index n = 0;
       for (int c = 0; c < num_chars; ++c) {
@@ -245,11 +243,10 @@ class NnsfMethod final : public internal::RivalBase {
       out->rmse = std::sqrt(rss / static_cast<double>(std::max<Eigen::Index>(n, 1))) /
                   o_.feature_map.scale;
     } else {
-      absl::StatusOr<TrainedFactors> t = TrainFactors(fc, num_chars, num_contents, o_.nnsf);
+      absl::StatusOr<TrainedFactors> t = TrainFactors(fc, num_chars, num_contents, o_.nnsf, o_.feature_map);
       if (!t.ok()) return t.status();
       out->model = std::move(t->factors);
-      out->tempo = std::move(t->tempo);
-      out->moments = std::move(t->moments);
+      out->stats = std::move(t->stats);
       out->rmse = t->reconstruction_rmse / o_.feature_map.scale;
     }
     out->seconds =

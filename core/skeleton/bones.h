@@ -40,6 +40,26 @@ Eigen::MatrixXd ClampBoneLengths(const Eigen::MatrixXd& postures,
 Eigen::VectorXd MaxBoneStretch(const Eigen::MatrixXd& postures,
                                const BodyProportion& reference);
 
+// Joint angles of postures, #frames by 17 radians in (-pi, pi]: column
+// kSpine is the absolute angle of the pelvis-spine bone (the trunk's lean,
+// counter-clockwise from image +x); every other column b >= 1 is the angle of
+// bone b minus that of its reference bone ReferenceBone(b) (the bone ending
+// at its parent joint; the pelvis-spine bone for the two bones leaving the
+// pelvis); column 0 is 0. A zero-length bone has angle 0. So every column but
+// kSpine is unchanged by a rotation of the whole posture, and all of them by
+// a change of bone lengths.
+Eigen::MatrixXd JointAngles(const Eigen::MatrixXd& postures);
+
+// The reference bone of bone b in JointAngles; -1 for the pelvis-spine bone
+// and the root.
+int ReferenceBone(int b);
+
+// Postures with the pelvis at the origin from joint angles (#frames by 17,
+// as JointAngles) and bone lengths (#frames by 17, as BoneLengths): the
+// inverse of JointAngles for bones of non-zero length.
+Eigen::MatrixXd PosturesFromJointAngles(const Eigen::MatrixXd& angles,
+                                        const Eigen::MatrixXd& lengths);
+
 // Standing height of a body with these bone lengths, as the template's unit
 // is defined (unify.h): mean thigh + mean shin + pelvis-spine + spine-thorax
 // + thorax-neck + neck-head. 1 for TemplateProportion().

@@ -77,6 +77,33 @@ ContactMask DetectContacts(const Eigen::MatrixXd& postures, const Eigen::MatrixX
   return out;
 }
 
+Eigen::MatrixXd ContactWeights(const Eigen::MatrixXd& postures, const Eigen::MatrixXd& root,
+                               double fps, double height, const ContactOptions& options) {
+  const Eigen::Index n = postures.rows();
+  Eigen::MatrixXd w = Eigen::MatrixXd::Zero(n, 2);
+  if (n == 0) return w;
+  const double ground = GroundLevel(postures, root, options);
+  const double band = options.height_tolerance * height;
+  const double v0 = options.speed_tolerance * height;
+  for (int a = 0; a < 2; ++a) {
+    const int j = kAnkles[a];
+    for (Eigen::Index f = 0; f < n; ++f) {
+      const double h = std::max(0.0, AnkleY(postures, root, f, a) - ground);
+      if (h >= band) continue;
+      double v = 0;
+      if (n > 1) {
+        const Eigen::Index g = f == 0 ? 1 : f;
+        const double dx = (root(g, 0) + postures(g, 2 * j)) - (root(g - 1, 0) + postures(g - 1, 2 * j));
+        const double dy = AnkleY(postures, root, g, a) - AnkleY(postures, root, g - 1, a);
+        v = std::hypot(dx, dy) * fps;
+      }
+      const double r2 = (v / v0) * (v / v0);
+      w(f, a) = (2 - std::exp2(h / band)) / (1 + r2 * r2);
+    }
+  }
+  return w;
+}
+
 Eigen::MatrixXd KeepContactsRoot(const Eigen::MatrixXd& postures,
                                  const Eigen::MatrixXd& source_postures,
                                  const Eigen::MatrixXd& source_root, double fps,
@@ -84,33 +111,39 @@ Eigen::MatrixXd KeepContactsRoot(const Eigen::MatrixXd& postures,
   const Eigen::Index n = postures.rows();
   Eigen::MatrixXd root = source_root;
   if (n == 0) return root;
-  const ContactMask planted =
-      DetectContacts(source_postures, source_root, fps, height, /*use_speed=*/true, options);
-  // Horizontal: integrate the root's steps.
+  // How firmly each source foot is on the ground, frame by frame: a slow
+  // foot at the ground dominates a fast one skimming over it.
+  const Eigen::MatrixXd w = ContactWeights(source_postures, source_root, fps, height, options);
+  // Horizontal: each step of the root is the weighted mean of what keeps
+  // each foot moving over the ground as the source's did (a planted foot
+  // stays planted; a foot the source let roll or slide does that, no more),
+  // and of the source root's own step (weight kFreeWeight, which rules in
+  // flight).
+  constexpr double kFreeWeight = 0.005;
   for (Eigen::Index t = 1; t < n; ++t) {
-    double step = 0;
-    int feet = 0;
+    double num = kFreeWeight * (source_root(t, 0) - source_root(t - 1, 0)), den = kFreeWeight;
     for (int a = 0; a < 2; ++a) {
-      if (!planted(t - 1, a) || !planted(t, a)) continue;
+      const double wa = std::min(w(t - 1, a), w(t, a));
+      if (wa <= 0) continue;
       const int j = kAnkles[a];
-      step -= postures(t, 2 * j) - postures(t - 1, 2 * j);
-      ++feet;
+      const double src_step = (source_root(t, 0) + source_postures(t, 2 * j)) -
+                              (source_root(t - 1, 0) + source_postures(t - 1, 2 * j));
+      num += wa * (src_step - (postures(t, 2 * j) - postures(t - 1, 2 * j)));
+      den += wa;
     }
-    root(t, 0) = root(t - 1, 0) +
-                 (feet > 0 ? step / feet : source_root(t, 0) - source_root(t - 1, 0));
+    root(t, 0) = root(t - 1, 0) + num / den;
   }
-  // Vertical: the height correction on contact frames, interpolated between.
+  // Vertical: the height correction on frames with a foot firmly down
+  // (weight >= 1/2), interpolated between them.
   Eigen::VectorXd corr = Eigen::VectorXd::Constant(n, std::nan(""));
   for (Eigen::Index t = 0; t < n; ++t) {
-    double sum = 0;
-    int feet = 0;
+    double num = 0, den = 0;
     for (int a = 0; a < 2; ++a) {
-      if (!planted(t, a)) continue;
       const int j = kAnkles[a];
-      sum += source_postures(t, 2 * j + 1) - postures(t, 2 * j + 1);
-      ++feet;
+      num += w(t, a) * (source_postures(t, 2 * j + 1) - postures(t, 2 * j + 1));
+      den += w(t, a);
     }
-    if (feet > 0) corr(t) = sum / feet;
+    if (den >= 0.5) corr(t) = num / den;
   }
   std::vector<Eigen::Index> known;
   for (Eigen::Index t = 0; t < n; ++t) {
@@ -130,8 +163,8 @@ Eigen::MatrixXd KeepContactsRoot(const Eigen::MatrixXd& postures,
     for (size_t i = 0; i + 1 < known.size(); ++i) {
       const Eigen::Index a = known[i], b = known[i + 1];
       for (Eigen::Index t = a + 1; t < b; ++t) {
-        const double w = static_cast<double>(t - a) / static_cast<double>(b - a);
-        corr(t) = (1 - w) * corr(a) + w * corr(b);
+        const double f = static_cast<double>(t - a) / static_cast<double>(b - a);
+        corr(t) = (1 - f) * corr(a) + f * corr(b);
       }
     }
   }
@@ -145,6 +178,86 @@ Eigen::MatrixXd KeepContactsRoot(const Eigen::MatrixXd& postures,
     if (low < ground) root(t, 1) += ground - low;
   }
   return root;
+}
+
+namespace {
+
+// Two-bone IK in the image plane: the ankle moved to `target` (or as near as
+// the leg reaches), the knee kept on its side, thigh and shin keeping their
+// lengths.
+void ReachWithLeg(Eigen::MatrixXd* p, Eigen::Index t, int hip_j, int knee_j, int ankle_j,
+                  Eigen::Vector2d target) {
+  const Eigen::Vector2d hip(p->coeff(t, 2 * hip_j), p->coeff(t, 2 * hip_j + 1));
+  const Eigen::Vector2d knee(p->coeff(t, 2 * knee_j), p->coeff(t, 2 * knee_j + 1));
+  const Eigen::Vector2d ankle(p->coeff(t, 2 * ankle_j), p->coeff(t, 2 * ankle_j + 1));
+  const double l1 = (knee - hip).norm(), l2 = (ankle - knee).norm();
+  Eigen::Vector2d d = target - hip;
+  double dist = d.norm();
+  if (l1 <= 0 || l2 <= 0 || dist <= 0) return;
+  const double reach = l1 + l2, inner = std::abs(l1 - l2);
+  if (dist > reach || dist < inner) {
+    dist = std::clamp(dist, inner + 1e-9 * reach, reach * (1 - 1e-9));
+    target = hip + d.normalized() * dist;
+    d = target - hip;
+  }
+  const double along = (l1 * l1 - l2 * l2 + dist * dist) / (2 * dist);
+  const double across = std::sqrt(std::max(0.0, l1 * l1 - along * along));
+  const Eigen::Vector2d u = d / dist, perp(-u.y(), u.x());
+  // The knee stays on the side of the hip-ankle line it was on.
+  const Eigen::Vector2d a = ankle - hip, k = knee - hip;
+  const double side = a.x() * k.y() - a.y() * k.x() >= 0 ? 1.0 : -1.0;
+  const Eigen::Vector2d new_knee = hip + along * u + side * across * perp;
+  (*p)(t, 2 * knee_j) = new_knee.x();
+  (*p)(t, 2 * knee_j + 1) = new_knee.y();
+  (*p)(t, 2 * ankle_j) = target.x();
+  (*p)(t, 2 * ankle_j + 1) = target.y();
+}
+
+}  // namespace
+
+Eigen::MatrixXd KeepFootClearance(const Eigen::MatrixXd& postures, const Eigen::MatrixXd& root,
+                                  const Eigen::MatrixXd& source_postures,
+                                  const Eigen::MatrixXd& source_root, double fps, double height,
+                                  const ContactOptions& options) {
+  Eigen::MatrixXd out = postures;
+  const Eigen::Index n = postures.rows();
+  if (n == 0) return out;
+  const Eigen::MatrixXd w = ContactWeights(source_postures, source_root, fps, height, options);
+  const double src_ground = GroundLevel(source_postures, source_root, options);
+  const double clearance = options.clearance * height;
+  const int hips[2] = {Index(Joint::kRHip), Index(Joint::kLHip)};
+  const int knees[2] = {Index(Joint::kRKnee), Index(Joint::kLKnee)};
+  const double sigma = std::max(1e-9, options.smooth_seconds * fps);
+  const int half = static_cast<int>(std::ceil(3 * sigma));
+  for (int a = 0; a < 2; ++a) {
+    const int j = kAnkles[a];
+    // How far the ankle must rise on each swing frame...
+    Eigen::VectorXd lift = Eigen::VectorXd::Zero(n);
+    for (Eigen::Index t = 0; t < n; ++t) {
+      if (w(t, a) >= 0.5) continue;  // on the ground in the source: the root handles it
+      const double src_h = AnkleY(source_postures, source_root, t, a) - src_ground;
+      const double need = src_ground + std::min(src_h, clearance);
+      lift(t) = std::max(0.0, need - (root(t, 1) + out(t, 2 * j + 1)));
+    }
+    if (lift.maxCoeff() <= 0) continue;
+    // ...as a smooth envelope (the largest Gaussian bump under which every
+    // frame's need fits), so the fix adds no jitter to the leg's motion.
+    Eigen::VectorXd envelope = Eigen::VectorXd::Zero(n);
+    for (Eigen::Index t = 0; t < n; ++t) {
+      if (lift(t) <= 0) continue;
+      for (int i = -half; i <= half; ++i) {
+        const Eigen::Index u = t + i;
+        if (u < 0 || u >= n) continue;
+        envelope(u) = std::max(envelope(u), lift(t) * std::exp(-0.5 * i * i / (sigma * sigma)));
+      }
+    }
+    for (Eigen::Index t = 0; t < n; ++t) {
+      if (envelope(t) <= 0 || w(t, a) >= 0.5) continue;
+      ReachWithLeg(&out, t, hips[a], knees[a], j,
+                   Eigen::Vector2d(out(t, 2 * j), out(t, 2 * j + 1) + envelope(t)));
+    }
+  }
+  return out;
 }
 
 }  // namespace toonstyle

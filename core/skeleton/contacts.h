@@ -26,6 +26,9 @@ struct ContactOptions {
   double ground_quantile = 0.05;
   // Smoothing of the root's height correction, in seconds (Gaussian sigma).
   double smooth_seconds = 0.05;
+  // KeepFootClearance: a swinging foot stays at least this fraction of the
+  // standing height above the ground, or as high as the source's was.
+  double clearance = 0.02;
 };
 
 // Per frame, whether each foot is planted: column 0 right ankle, 1 left.
@@ -42,23 +45,51 @@ ContactMask DetectContacts(const Eigen::MatrixXd& postures, const Eigen::MatrixX
                            double fps, double height, bool use_speed = true,
                            const ContactOptions& options = {});
 
+// How firmly each foot of a clip is on the ground, per frame (#frames by 2,
+// column 0 right ankle, 1 left): 2 - 2^(h / band) for an ankle h above the
+// ground level (band = height_tolerance x height; 0 above it), divided by
+// 1 + (v / v0)^4 for its speed v (v0 = speed_tolerance x height per second:
+// a sharp fall-off, so a swing foot skimming the ground at walking speed
+// weighs ~1% of a planted one).
+// 1 for a still foot on the ground, near 0 for one in the air or skimming
+// fast over the ground.
+Eigen::MatrixXd ContactWeights(const Eigen::MatrixXd& postures, const Eigen::MatrixXd& root,
+                               double fps, double height, const ContactOptions& options = {});
+
 // A root for `postures` (#frames by 34, e.g. a translation) that keeps the
-// contacts of the source (source_postures, source_root: the same #frames):
-//   - horizontal: from frame t-1 to t, while a foot is planted in the source
-//     at both frames, the root moves by minus that foot's pelvis-relative
-//     motion in `postures` (the foot stays where it was put down); otherwise
-//     it moves as the source's root did;
-//   - vertical: on frames with a planted foot, the root is placed so that
-//     foot's ankle is at the source ankle's height; between contacts the
-//     correction to the source's root height is interpolated linearly (a
-//     jump keeps its arc), then smoothed (smooth_seconds). Without any
-//     contact the correction is the constant that keeps the lowest ankle's
-//     mean height. Finally no ankle goes below the source's ground level
-//     (GroundLevel): a frame that would is lifted by the difference.
+// contacts of the source (source_postures, source_root: the same #frames),
+// weighted by ContactWeights of the source:
+//   - horizontal: each step of the root, from frame t-1 to t, is the
+//     weighted mean over the feet of the step that makes the new foot move
+//     over the ground exactly as the source's foot did (a planted foot stays
+//     planted, a foot the source let roll or slide does the same, no more),
+//     and of the source root's own step (a small fixed weight, which rules
+//     when no foot is down);
+//   - vertical: on frames with a foot firmly down (weight >= 1/2), the root
+//     is placed so that the feet's ankles are, weighted, at the source
+//     ankles' heights; between those frames the correction to the source's
+//     root height is interpolated linearly (a jump keeps its arc), then
+//     smoothed (smooth_seconds). Without any contact the correction is the
+//     constant that keeps the lowest ankle's mean height. Finally no ankle
+//     goes below the source's ground level (GroundLevel): a frame that would
+//     is lifted by the difference.
 // Starts at the source's root in frame 0 (horizontally).
 Eigen::MatrixXd KeepContactsRoot(const Eigen::MatrixXd& postures,
                                  const Eigen::MatrixXd& source_postures,
                                  const Eigen::MatrixXd& source_root, double fps,
                                  double height, const ContactOptions& options = {});
+
+// The postures with no swinging foot dragging over the ground: on frames
+// where a source foot is not firmly down (ContactWeights < 1/2) and the new
+// ankle (with `root`) is lower above the source's ground than
+// min(the source ankle's height, clearance x height), the ankle is raised by
+// a smooth envelope of those shortfalls (Gaussian bumps of smooth_seconds,
+// so the fix adds no jitter) and the leg re-posed by two-bone IK in the
+// image plane (the knee kept on its side, thigh and shin keeping this
+// frame's 2D lengths). Other joints are unchanged.
+Eigen::MatrixXd KeepFootClearance(const Eigen::MatrixXd& postures, const Eigen::MatrixXd& root,
+                                  const Eigen::MatrixXd& source_postures,
+                                  const Eigen::MatrixXd& source_root, double fps, double height,
+                                  const ContactOptions& options = {});
 
 }  // namespace toonstyle

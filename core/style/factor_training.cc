@@ -57,95 +57,6 @@ std::vector<Eigen::Index> ClipOffsets(const std::vector<FeatureClip>& clips,
 
 }  // namespace
 
-Eigen::MatrixXd FitAdditive(const std::vector<FeatureClip>& clips, const Eigen::MatrixXd& values,
-                            int num_characters, int num_classes) {
-  const Eigen::Index dim = values.cols();
-  // Mean value of every observed cell.
-  std::vector<Eigen::MatrixXd> cell(num_characters, Eigen::MatrixXd::Zero(num_classes, dim));
-  Eigen::MatrixXd count = Eigen::MatrixXd::Zero(num_characters, num_classes);
-  for (size_t i = 0; i < clips.size(); ++i) {
-    const FeatureClip& c = clips[i];
-    if (c.character < 0 || c.character >= num_characters || c.motion_class < 0 ||
-        c.motion_class >= num_classes)
-      continue;
-    cell[c.character].row(c.motion_class) += values.row(static_cast<Eigen::Index>(i));
-    count(c.character, c.motion_class) += 1;
-  }
-  for (int c = 0; c < num_characters; ++c) {
-    for (int m = 0; m < num_classes; ++m) {
-      if (count(c, m) > 0) cell[c].row(m) /= count(c, m);
-    }
-  }
-  Eigen::MatrixXd tau = Eigen::MatrixXd::Zero(num_characters, dim);
-  Eigen::MatrixXd mu = Eigen::MatrixXd::Zero(num_classes, dim);
-  // Alternating least squares on the two-way additive model (converges
-  // linearly; 200 sweeps are far more than tables of ~20 x 20 cells need).
-  for (int sweep = 0; sweep < 200; ++sweep) {
-    for (int m = 0; m < num_classes; ++m) {
-      Eigen::RowVectorXd sum = Eigen::RowVectorXd::Zero(dim);
-      double n = 0;
-      for (int c = 0; c < num_characters; ++c) {
-        if (count(c, m) > 0) {
-          sum += cell[c].row(m) - tau.row(c);
-          n += 1;
-        }
-      }
-      mu.row(m) = n > 0 ? Eigen::RowVectorXd(sum / n) : Eigen::RowVectorXd::Zero(dim);
-    }
-    for (int c = 0; c < num_characters; ++c) {
-      Eigen::RowVectorXd sum = Eigen::RowVectorXd::Zero(dim);
-      double n = 0;
-      for (int m = 0; m < num_classes; ++m) {
-        if (count(c, m) > 0) {
-          sum += cell[c].row(m) - mu.row(m);
-          n += 1;
-        }
-      }
-      tau.row(c) = n > 0 ? Eigen::RowVectorXd(sum / n) : Eigen::RowVectorXd::Zero(dim);
-    }
-  }
-  // Only differences between characters are identified: centre them.
-  tau.rowwise() -= tau.colwise().mean();
-  return tau;
-}
-
-Eigen::VectorXd FitTempo(const std::vector<FeatureClip>& clips, int num_characters,
-                         int num_classes) {
-  Eigen::MatrixXd v(static_cast<Eigen::Index>(clips.size()), 1);
-  for (size_t i = 0; i < clips.size(); ++i)
-    v(static_cast<Eigen::Index>(i), 0) = std::log(std::max<double>(1.0, clips[i].X.rows()));
-  return FitAdditive(clips, v, num_characters, num_classes).col(0);
-}
-
-StyleMoments FitMoments(const std::vector<FeatureClip>& clips, int num_characters,
-                        int num_classes) {
-  const Eigen::Index n = static_cast<Eigen::Index>(clips.size());
-  const Eigen::Index d = clips.empty() ? 0 : clips[0].X.cols();
-  Eigen::MatrixXd mean(n, d), log_std(n, d);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::MatrixXd& x = clips[i].X;
-    const Eigen::RowVectorXd m = x.colwise().mean();
-    mean.row(i) = m;
-    const Eigen::RowVectorXd sd =
-        ((x.rowwise() - m).colwise().squaredNorm() / std::max<double>(1.0, x.rows())).cwiseSqrt();
-    log_std.row(i) = (sd.array() + kMomentStdFloor).log().matrix();
-  }
-  StyleMoments out;
-  out.mean = FitAdditive(clips, mean, num_characters, num_classes);
-  out.log_std = FitAdditive(clips, log_std, num_characters, num_classes);
-  return out;
-}
-
-Eigen::MatrixXd TransferMoments(const Eigen::MatrixXd& X, const StyleMoments& m, int src, int tgt) {
-  const Eigen::RowVectorXd mu = X.colwise().mean();
-  const Eigen::RowVectorXd shift = m.mean.row(tgt) - m.mean.row(src);
-  const Eigen::RowVectorXd scale =
-      (m.log_std.row(tgt) - m.log_std.row(src)).array().min(kMaxLogScale).max(-kMaxLogScale).exp().matrix();
-  Eigen::MatrixXd out = (X.rowwise() - mu).array().rowwise() * scale.array();
-  out.rowwise() += mu + shift;
-  return out;
-}
-
 absl::StatusOr<Eigen::MatrixXi> BuildAlignedRows(const std::vector<FeatureClip>& clips,
                                                  int num_characters, int num_classes,
                                                  int stride) {
@@ -204,6 +115,7 @@ absl::StatusOr<Eigen::MatrixXi> BuildAlignedRows(const std::vector<FeatureClip>&
 absl::StatusOr<TrainedFactors> TrainFactors(const std::vector<FeatureClip>& clips,
                                             int num_characters, int num_classes,
                                             const nnsf::NnsfOptions& options,
+                                            const FeatureMap& map,
                                             const nnsf::ProgressCallback& cb) {
   std::string error;
   if (!options.IsValid(&error)) return absl::InvalidArgumentError(error);
@@ -244,14 +156,14 @@ absl::StatusOr<TrainedFactors> TrainFactors(const std::vector<FeatureClip>& clip
   out.reconstruction_rmse =
       std::sqrt(rss / static_cast<double>(std::max<int64_t>(1, out.frames * d)));
   out.labels = std::move(data.labels);
-  out.tempo = FitTempo(clips, num_characters, num_classes);
-  out.moments = FitMoments(clips, num_characters, num_classes);
+  out.stats = FitStyleStatistics(clips, map, num_characters, num_classes);
+  out.stats.codes = FitCodeMoments(clips, out.factors.U, num_characters, num_classes);
   return out;
 }
 
 absl::StatusOr<TranslatedFeatures> TranslateFeatures(const nnsf::NnsfModel& model,
-                                                     const Eigen::VectorXd& tempo,
-                                                     const StyleMoments& moments,
+                                                     const StyleStatistics& stats,
+                                                     const FeatureMap& map,
                                                      const nnsf::NnsfOptions& options,
                                                      const Eigen::MatrixXd& X_src, int src,
                                                      int tgt, double fps, int encode_iter) {
@@ -268,8 +180,8 @@ absl::StatusOr<TranslatedFeatures> TranslateFeatures(const nnsf::NnsfModel& mode
   nnsf::NnsfOptions o = options;
   if (encode_iter > 0) o.encode_iter = encode_iter;
   TranslatedFeatures out;
-  // The "moments" transfer needs no codes: skip the encoding.
-  if (options.transfer != "moments") {
+  // The "moments" and "angles" transfers need no codes: skip the encoding.
+  if (options.transfer != "moments" && options.transfer != "angles") {
     absl::StatusOr<nnsf::Summary> e = nnsf::EncodeFixedV(X_src, model.V[src], o, &out.codes);
     if (!e.ok()) return e.status();
     out.encode_objective = e->final_objective;
@@ -278,7 +190,23 @@ absl::StatusOr<TranslatedFeatures> TranslateFeatures(const nnsf::NnsfModel& mode
   const Eigen::MatrixXd codes = motion::SmoothRows(out.codes, options.smooth_seconds * fps);
   if (options.transfer == "residual") {
     out.X = X_src + codes * (model.V[tgt] - model.V[src]);
+  } else if (options.transfer == "code_moments") {
+    const StyleMoments& cm = stats.codes;
+    if (cm.mean.rows() != C || cm.mean.cols() != codes.cols())
+      return absl::FailedPreconditionError(
+          "transfer 'code_moments' needs the model's code moments (retrain: older models lack them)");
+    // The residual form: the source keeps what its codes do not explain.
+    out.X = X_src + TransferCodeMoments(codes, cm, src, tgt) * model.V[tgt] - codes * model.V[src];
+  } else if (options.transfer == "angles") {
+    const StyleMoments& a = stats.angles;
+    if (a.mean.rows() != C || a.log_std.rows() != C || a.mean.cols() != kNumJoints ||
+        a.log_std.cols() != kNumJoints)
+      return absl::FailedPreconditionError(
+          "transfer 'angles' needs the model's joint-angle moments (retrain: older models lack them)");
+    const Eigen::MatrixXd moved = TransferAngles(FromFeatures(map, X_src), a, src, tgt);
+    out.X = (moved.array() + map.offset) * map.scale;
   } else if (options.transfer == "moments" || options.transfer == "residual_moments") {
+    const StyleMoments& moments = stats.moments;
     if (moments.mean.rows() != C || moments.log_std.rows() != C ||
         moments.mean.cols() != X_src.cols() || moments.log_std.cols() != X_src.cols())
       return absl::FailedPreconditionError(absl::StrCat(
@@ -295,8 +223,8 @@ absl::StatusOr<TranslatedFeatures> TranslateFeatures(const nnsf::NnsfModel& mode
   } else {
     out.X = nnsf::TranslateCodes(codes, model.V[tgt]);
   }
-  if (options.timing && tempo.size() == C) {
-    const double ratio = std::exp(tempo(tgt) - tempo(src));
+  if (options.timing && stats.tempo.size() == C) {
+    const double ratio = std::exp(stats.tempo(tgt) - stats.tempo(src));
     const int frames = std::max(
         1, static_cast<int>(std::lround(static_cast<double>(X_src.rows()) * ratio)));
     out.time_scale = static_cast<double>(frames) / static_cast<double>(X_src.rows());

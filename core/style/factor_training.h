@@ -15,8 +15,10 @@
 //     and spread over the clip moved by the characters' offsets in a two-way
 //     additive model of per-clip mean and log standard deviation, fitted
 //     like the tempo: X~ = mu + (a_tgt - a_src) + (X - mu) .* exp(b_tgt -
-//     b_src), mu the source clip's mean) or "residual_moments" (moments plus
-//     the mean-free residual delta of the codes).
+//     b_src), mu the source clip's mean), "residual_moments" (moments plus
+//     the mean-free residual delta of the codes) or "angles" (the same model
+//     on joint angles, style_statistics.h TransferAngles: every bone keeps
+//     its length).
 //
 // Thread-safety: pure functions; safe from any thread.
 #pragma once
@@ -28,35 +30,16 @@
 #include "absl/status/statusor.h"
 #include "core/factorization/nnsf.h"
 #include "core/factorization/nnsf_options.h"
+#include "core/skeleton/feature_map.h"
+#include "core/style/style_statistics.h"
 
 namespace toonstyle::style {
-
-// One clip as NNSF features (#frames by d, >= 0) with its labels.
-struct FeatureClip {
-  Eigen::MatrixXd X;
-  int character = 0;
-  int motion_class = 0;
-};
-
-// Per character offsets of the per-clip feature statistics (#characters by
-// d each; centred over characters): mean and log(std + kMomentStdFloor).
-struct StyleMoments {
-  Eigen::MatrixXd mean;
-  Eigen::MatrixXd log_std;
-};
-// Added to a clip's standard deviation before the log (feature units), so
-// still coordinates do not produce huge ratios.
-inline constexpr double kMomentStdFloor = 1e-3;
-// Spread ratios are capped at exp(+-kMaxLogScale).
-inline constexpr double kMaxLogScale = 1.5;
 
 struct TrainedFactors {
   nnsf::NnsfModel factors;
   nnsf::TrainSummary summary;
   std::vector<Eigen::VectorXi> labels;  // per character, class per frame
-  // Per character log-tempo tau (sum 0); zeros when no class is shared.
-  Eigen::VectorXd tempo;
-  StyleMoments moments;
+  StyleStatistics stats;  // tempo, feature and joint-angle moments
   int aligned_rows = 0;  // rows of the joint problem ("aligned" mode)
   // sqrt(mean (X - U V)^2) over every training frame and feature (feature
   // units), and the number of frames.
@@ -66,28 +49,13 @@ struct TrainedFactors {
 
 // Every clip needs >= 1 frame, labels in range, finite non-negative X of one
 // width; every character at least one clip. Errors name the clip.
+// `map` turns features back into template postures (for the joint-angle
+// statistics).
 absl::StatusOr<TrainedFactors> TrainFactors(const std::vector<FeatureClip>& clips,
                                             int num_characters, int num_classes,
                                             const nnsf::NnsfOptions& options,
+                                            const FeatureMap& map = {},
                                             const nnsf::ProgressCallback& cb = {});
-
-// Two-way additive model value(clip) ~ tau[character] + mu[class] over the
-// observed (character, class) cells (clip values averaged per cell), least
-// squares by alternating means, tau centred over characters. values:
-// #clips by dim, row i for clips[i]. Returns tau, #characters by dim.
-Eigen::MatrixXd FitAdditive(const std::vector<FeatureClip>& clips, const Eigen::MatrixXd& values,
-                            int num_characters, int num_classes);
-
-// The style moments (see StyleMoments) of the clips.
-StyleMoments FitMoments(const std::vector<FeatureClip>& clips, int num_characters,
-                        int num_classes);
-
-// The moment transfer of one clip X from character src to tgt.
-Eigen::MatrixXd TransferMoments(const Eigen::MatrixXd& X, const StyleMoments& m, int src, int tgt);
-
-// The fitted tempo offsets (see header comment).
-Eigen::VectorXd FitTempo(const std::vector<FeatureClip>& clips, int num_characters,
-                         int num_classes);
 
 // NnsfData::aligned for mode "aligned", every `stride`-th pivot frame.
 // Frame indices refer to each character's clips stacked in input order.
@@ -98,7 +66,8 @@ absl::StatusOr<Eigen::MatrixXi> BuildAlignedRows(const std::vector<FeatureClip>&
 struct TranslatedFeatures {
   Eigen::MatrixXd X;          // translated features (#frames may differ with timing)
   Eigen::MatrixXd codes;      // the source's codes, #source frames by k
-                              // (empty for transfer "moments", which needs none)
+                              // (empty for transfers "moments" and "angles",
+                              // which need none)
   double time_scale = 1.0;    // output frames / source frames (1 without timing)
   double encode_objective = 0;  // 0 / 0 when no encoding ran
   int encode_iterations = 0;
@@ -108,8 +77,8 @@ struct TranslatedFeatures {
 // by options.transfer, options.timing and options.smooth_seconds (fps: the
 // clip's frame rate, > 0). encode_iter <= 0 uses the options' value.
 absl::StatusOr<TranslatedFeatures> TranslateFeatures(const nnsf::NnsfModel& model,
-                                                     const Eigen::VectorXd& tempo,
-                                                     const StyleMoments& moments,
+                                                     const StyleStatistics& stats,
+                                                     const FeatureMap& map,
                                                      const nnsf::NnsfOptions& options,
                                                      const Eigen::MatrixXd& X_src, int src,
                                                      int tgt, double fps, int encode_iter = 0);

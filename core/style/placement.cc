@@ -19,7 +19,9 @@ PlacedClip PlaceTranslation(const Eigen::MatrixXd& templ, const Eigen::MatrixXd&
       source_root.rows() == 0  ? Eigen::MatrixXd(Eigen::MatrixXd::Zero(n, 2))
       : source_root.rows() == n ? source_root
                                 : motion::ResampleLinear(source_root, n);
-  out.root = KeepContactsRoot(out.points, src, src_root, fps, StandingHeight(body));
+  const double height = StandingHeight(body);
+  out.root = KeepContactsRoot(out.points, src, src_root, fps, height);
+  out.points = KeepFootClearance(out.points, out.root, src, src_root, fps, height);
   return out;
 }
 

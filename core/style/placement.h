@@ -11,7 +11,9 @@
 //      and an orthographic projection of a body never shows a longer bone;
 //   2. re-fits the root so that the source's foot contacts hold: a foot that
 //      is planted in the source stays where it was put down, on the source's
-//      ground (KeepContactsRoot, core/skeleton/contacts.h).
+//      ground (KeepContactsRoot, core/skeleton/contacts.h);
+//   3. lifts a swinging foot that would drag over the ground (two-bone IK of
+//      that leg, KeepFootClearance), keeping the thigh and shin lengths.
 // Template space: postures #frames by 34, pelvis-relative, y up, standing
 // height 1; root #frames by 2 in the same units (relative positions).
 //

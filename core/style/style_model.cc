@@ -151,12 +151,11 @@ absl::StatusOr<StyleModel> TrainStyleModel(
   }
   const auto t0 = std::chrono::steady_clock::now();
   absl::StatusOr<TrainedFactors> trained = TrainFactors(
-      feature_clips, num_chars, num_classes, options, cb);
+      feature_clips, num_chars, num_classes, options, model.feature_map, cb);
   if (!trained.ok()) return trained.status();
   model.factors = std::move(trained->factors);
-  model.tempo = std::move(trained->tempo);
   model.labels = std::move(trained->labels);
-  model.moments = std::move(trained->moments);
+  model.stats = std::move(trained->stats);
   const nnsf::TrainSummary* summary = &trained->summary;
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -181,12 +180,18 @@ absl::StatusOr<StyleModel> TrainStyleModel(
 
 nnsf::NnsfOptions DefaultTranslationOptions() {
   nnsf::NnsfOptions o;
-  // Measured on Bandai-1 (README "Style translation"): the style moments
-  // carry the style; the aligned factors give the most class-separable codes.
+  // Measured with the judges of issue 7 (README "Style translation"): the
+  // per-clip feature moments of the characters, plus what the aligned
+  // coupled dictionaries add beyond them (the mean-free residual of the
+  // codes, smoothed over 0.1 s so per-frame encoding jitter does not make
+  // the feet slide) scored best on the combined score and retrieval among
+  // the translations that are all plausible skeletons; every translation is
+  // then placed on the template skeleton with the source's foot contacts
+  // (placement.h).
   o.mode = "aligned";
-  o.transfer = "moments";
+  o.transfer = "residual_moments";
   o.timing = false;
-  o.smooth_seconds = 0;
+  o.smooth_seconds = 0.1;
   return o;
 }
 
@@ -303,6 +308,8 @@ nlohmann::json ModelMeta(const StyleModel& m) {
             {"P", "Eq. 6 projector (k by k)"},
             {"labels", "class index of each row of U (#frames by 1)"},
             {"tempo", "log-tempo offset tau of each character (#characters by 1), for timing"},
+            {"angle_mean", "per character offset of the per-clip mean joint angle (#characters by 17, radians), transfer angles"},
+            {"angle_log_std", "per character offset of the per-clip log spread of each joint angle (#characters by 17)"},
             {"moment_mean", "per character offset of per-clip feature means (#characters by 34)"},
             {"moment_log_std", "per character offset of per-clip log feature spread (#characters by 34)"}}},
           {"training_summary", m.training_summary}};
@@ -327,11 +334,15 @@ std::map<std::string, Eigen::MatrixXd> ModelMatrices(const StyleModel& m) {
   out["W"] = m.factors.W;
   out["P"] = m.factors.P;
   Eigen::MatrixXd tempo = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(m.characters.size()), 1);
-  if (m.tempo.size() == tempo.rows()) tempo.col(0) = m.tempo;
+  if (m.stats.tempo.size() == tempo.rows()) tempo.col(0) = m.stats.tempo;
   out["tempo"] = tempo;
-  if (m.moments.mean.rows() == tempo.rows()) {
-    out["moment_mean"] = m.moments.mean;
-    out["moment_log_std"] = m.moments.log_std;
+  if (m.stats.moments.mean.rows() == tempo.rows()) {
+    out["moment_mean"] = m.stats.moments.mean;
+    out["moment_log_std"] = m.stats.moments.log_std;
+  }
+  if (m.stats.angles.mean.rows() == tempo.rows()) {
+    out["angle_mean"] = m.stats.angles.mean;
+    out["angle_log_std"] = m.stats.angles.log_std;
   }
   return out;
 }
@@ -405,12 +416,12 @@ absl::StatusOr<StyleModel> ModelFromVersion(
     m.factors.V_pooled = *Vp;
     // Models written before the tempo model have no tempo.npy: no timing.
     const Eigen::MatrixXd* tempo = get("tempo");
-    m.tempo = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(m.characters.size()));
+    m.stats.tempo = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(m.characters.size()));
     if (tempo != nullptr) {
-      if (tempo->rows() != m.tempo.size() || tempo->cols() != 1 || !tempo->allFinite()) {
+      if (tempo->rows() != m.stats.tempo.size() || tempo->cols() != 1 || !tempo->allFinite()) {
         return absl::DataLossError(absl::StrCat(where, ": tempo is not #characters by 1 and finite"));
       }
-      m.tempo = tempo->col(0);
+      m.stats.tempo = tempo->col(0);
     }
     const Eigen::MatrixXd* mm = get("moment_mean");
     const Eigen::MatrixXd* ms = get("moment_log_std");
@@ -420,8 +431,20 @@ absl::StatusOr<StyleModel> ModelFromVersion(
           ms->cols() != kFeatureDim || !mm->allFinite() || !ms->allFinite()) {
         return absl::DataLossError(absl::StrCat(where, ": moment matrices are not #characters by 34 and finite"));
       }
-      m.moments.mean = *mm;
-      m.moments.log_std = *ms;
+      m.stats.moments.mean = *mm;
+      m.stats.moments.log_std = *ms;
+    }
+    // ...and before the joint-angle moments: no `angles` transfer.
+    const Eigen::MatrixXd* am = get("angle_mean");
+    const Eigen::MatrixXd* as = get("angle_log_std");
+    if (am != nullptr && as != nullptr) {
+      const Eigen::Index C = static_cast<Eigen::Index>(m.characters.size());
+      if (am->rows() != C || as->rows() != C || am->cols() != kNumJoints ||
+          as->cols() != kNumJoints || !am->allFinite() || !as->allFinite()) {
+        return absl::DataLossError(absl::StrCat(where, ": angle moment matrices are not #characters by 17 and finite"));
+      }
+      m.stats.angles.mean = *am;
+      m.stats.angles.log_std = *as;
     }
   } catch (const nlohmann::json::exception& e) {
     return absl::DataLossError(absl::StrCat(where, ": meta.json: ", e.what()));

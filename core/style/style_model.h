@@ -15,7 +15,8 @@
 // character order), V_<c>.npy per character (c = index in `characters`,
 // zero-padded to 3 digits), V_pooled.npy, W.npy, P.npy, labels.npy (class
 // index of each frame of U, as float64), tempo.npy (#characters by 1),
-// moment_mean.npy and moment_log_std.npy (#characters by 34).
+// moment_mean.npy and moment_log_std.npy (#characters by 34),
+// angle_mean.npy and angle_log_std.npy (#characters by 17).
 //
 // Training and translation follow options.mode / transfer / timing /
 // smooth_seconds (nnsf_options.h, factor_training.h); the project's default
@@ -53,8 +54,7 @@ struct StyleModel {
   FeatureMap feature_map;
   nnsf::NnsfModel factors;
   std::vector<Eigen::VectorXi> labels;       // per character, class per frame
-  Eigen::VectorXd tempo;                     // per character log-tempo (timing)
-  StyleMoments moments;                      // per character feature moments
+  StyleStatistics stats;                     // per character tempo, feature and joint-angle moments
   nlohmann::json training_summary;           // objective history, timings
 
   // Index of a character, or NotFound listing the known ones.
@@ -115,9 +115,10 @@ absl::StatusOr<EncodeResult> Encode(const StyleModel& model,
                                     std::string_view character,
                                     int encode_iter = 0);
 
-// The project's default translation mode (mode, transfer, timing) on top of
-// the NnsfOptions defaults: the best of the evaluation table (README, issue
-// 3). NnsfOptions{} itself stays the paper's reading.
+// The project's default translation (mode aligned, transfer
+// residual_moments, codes smoothed over 0.1 s, no timing) on top of the
+// NnsfOptions defaults: the best of the evaluation table (README "Style
+// translation"). NnsfOptions{} itself stays the paper's reading.
 nnsf::NnsfOptions DefaultTranslationOptions();
 
 // Options <-> JSON (meta.json "training_parameters").

@@ -96,12 +96,12 @@ absl::StatusOr<TranslateResult> Translate(const StyleModel& model,
   // warped in time, then the inverse affine map into template coordinates.
   nnsf::NnsfOptions topts = model.options;
   if (options.encode_iter > 0) topts.encode_iter = options.encode_iter;
-  const Eigen::VectorXd tempo =
-      model.tempo.size() == static_cast<Eigen::Index>(model.characters.size())
-          ? model.tempo
-          : Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.characters.size()));
+  StyleStatistics stats = model.stats;
+  if (stats.tempo.size() != static_cast<Eigen::Index>(model.characters.size()))
+    stats.tempo = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.characters.size()));
   absl::StatusOr<TranslatedFeatures> tf = TranslateFeatures(
-      model.factors, tempo, model.moments, topts, e->features, *src, *tgt, source.fps > 0 ? source.fps : 30.0);
+      model.factors, stats, model.feature_map, topts, e->features, *src, *tgt,
+      source.fps > 0 ? source.fps : 30.0);
   if (!tf.ok()) return tf.status();
   const Eigen::MatrixXd raw = FromFeatures(model.feature_map, tf->X);
 

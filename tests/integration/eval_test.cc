@@ -69,7 +69,7 @@ TEST(EvalQuick, BandaiTableHasEveryMethodAndCopyIsTheSanityRow) {
   }
   for (const char* m : {"copy", "mean_offset", "affine", "bilinear", "nmf", "nnsf_paper",
                         "nnsf_coupled", "nnsf_proximal", "nnsf_aligned", "nnsf_timing",
-                        "nnsf_residual", "nnsf_best", "real"}) {
+                        "nnsf_residual", "nnsf_best", "ablation_moments", "real"}) {
     bool found = false;
     for (const auto& line : table) found = found || line.rfind(std::string(m) + " ", 0) == 0;
     EXPECT_TRUE(found) << "no table row for " << m << ":\n" << r.output;

@@ -59,8 +59,10 @@ std::vector<LabeledClip> TrainingClips() {
 }
 
 // These clips are signals, not bodies: the tests check the transfer itself,
-// so the placement on the template skeleton (tested on a body in
-// NnsfMethod.PlacedTranslationIsASkeletonOnTheGround) is off.
+// so the placement on the template skeleton (tested on bodies in
+// StyleModel.EveryTranslationIsASkeletonOnTheTargetsBones and by the gate in
+// RunTranslationEval.CopyIsTheSanityRowAndTheDefaultIsASkeletonOnTheGround)
+// is off.
 NnsfMethodOptions FastOptions(const std::string& mode) {
   NnsfMethodOptions o;
   o.place = false;

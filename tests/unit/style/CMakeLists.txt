@@ -4,3 +4,6 @@ toonstyle_add_test(toonstyle_style_test
 toonstyle_add_test(toonstyle_style_training_test
   SOURCES factor_training_test.cc
   DEPS toonstyle::style)
+toonstyle_add_test(toonstyle_style_placement_test
+  SOURCES placement_test.cc
+  DEPS toonstyle::style toonstyle::sample)

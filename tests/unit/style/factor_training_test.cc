@@ -15,6 +15,14 @@
 namespace toonstyle::style {
 namespace {
 
+// The statistics a translation reads, from a tempo and feature moments.
+StyleStatistics Stats(const Eigen::VectorXd& tempo, const StyleMoments& moments) {
+  StyleStatistics s;
+  s.tempo = tempo;
+  s.moments = moments;
+  return s;
+}
+
 using ::testing::HasSubstr;
 
 Eigen::MatrixXd RandomNonNegative(Eigen::Index rows, Eigen::Index cols, uint64_t seed,
@@ -210,9 +218,9 @@ TEST(TrainFactors, TrainsEveryModeWithShapesTempoAndAlignedRows) {
       EXPECT_EQ(t->labels[c]((c + 1) * 16 - 1), 0) << mode;  // last frame of the class-0 clip
       EXPECT_EQ(t->labels[c]((c + 1) * 16), 1) << mode;      // first of the class-1 clip
     }
-    ASSERT_EQ(t->tempo.size(), 2) << mode;
-    EXPECT_NEAR(t->tempo.sum(), 0.0, 1e-12) << mode;
-    EXPECT_GT(t->tempo(1), t->tempo(0)) << mode;  // character 1 is slower
+    ASSERT_EQ(t->stats.tempo.size(), 2) << mode;
+    EXPECT_NEAR(t->stats.tempo.sum(), 0.0, 1e-12) << mode;
+    EXPECT_GT(t->stats.tempo(1), t->stats.tempo(0)) << mode;  // character 1 is slower
     EXPECT_TRUE(std::isfinite(t->summary.objective)) << mode;
     if (std::string(mode) == "aligned") {
       // Pivot character 0 (tie): one row per frame of its two clips.
@@ -267,7 +275,7 @@ TEST(TranslateFeatures, ResidualTransferToTheSameCharacterReturnsTheSourceExactl
   o.transfer = "residual";
   for (int c = 0; c < 2; ++c) {
     absl::StatusOr<TranslatedFeatures> t =
-        TranslateFeatures(h.model, Eigen::VectorXd::Zero(2), kNoMoments, o, h.X_src, c, c, 30.0);
+        TranslateFeatures(h.model, Stats(Eigen::VectorXd::Zero(2), kNoMoments), {}, o, h.X_src, c, c, 30.0);
     ASSERT_TRUE(t.ok()) << t.status();
     EXPECT_TRUE(t->X == h.X_src) << "character " << c;
     EXPECT_EQ(t->time_scale, 1.0);
@@ -278,7 +286,7 @@ TEST(TranslateFeatures, CodesTransferIsSourceCodesTimesTargetWeights) {
   const HandModel h = MakeHandModel();
   const nnsf::NnsfOptions o = TranslateOptions();
   absl::StatusOr<TranslatedFeatures> t =
-      TranslateFeatures(h.model, Eigen::VectorXd::Zero(2), kNoMoments, o, h.X_src, 0, 1, 30.0);
+      TranslateFeatures(h.model, Stats(Eigen::VectorXd::Zero(2), kNoMoments), {}, o, h.X_src, 0, 1, 30.0);
   ASSERT_TRUE(t.ok()) << t.status();
   ASSERT_EQ(t->codes.rows(), h.X_src.rows());
   ASSERT_EQ(t->codes.cols(), 3);
@@ -294,12 +302,12 @@ TEST(TranslateFeatures, CodesTransferIsSourceCodesTimesTargetWeights) {
   nnsf::NnsfOptions r = o;
   r.transfer = "residual";
   absl::StatusOr<TranslatedFeatures> res =
-      TranslateFeatures(h.model, Eigen::VectorXd::Zero(2), kNoMoments, r, h.X_src, 0, 1, 30.0);
+      TranslateFeatures(h.model, Stats(Eigen::VectorXd::Zero(2), kNoMoments), {}, r, h.X_src, 0, 1, 30.0);
   ASSERT_TRUE(res.ok()) << res.status();
   EXPECT_LT((res->X - (h.X_src + res->codes * (h.model.V[1] - h.model.V[0]))).norm(), 1e-12);
   // encode_iter overrides the options' value.
   absl::StatusOr<TranslatedFeatures> few =
-      TranslateFeatures(h.model, Eigen::VectorXd::Zero(2), kNoMoments, o, h.X_src, 0, 1, 30.0, 3);
+      TranslateFeatures(h.model, Stats(Eigen::VectorXd::Zero(2), kNoMoments), {}, o, h.X_src, 0, 1, 30.0, 3);
   ASSERT_TRUE(few.ok()) << few.status();
   EXPECT_LE(few->encode_iterations, 3);
 }
@@ -310,7 +318,7 @@ TEST(TranslateFeatures, TimingResamplesByTheTempoRatio) {
   o.timing = true;
   Eigen::VectorXd tempo(2);
   tempo << 0.0, std::log(2.0);
-  absl::StatusOr<TranslatedFeatures> slow = TranslateFeatures(h.model, tempo, kNoMoments, o, h.X_src, 0, 1, 30.0);
+  absl::StatusOr<TranslatedFeatures> slow = TranslateFeatures(h.model, Stats(tempo, kNoMoments), {}, o, h.X_src, 0, 1, 30.0);
   ASSERT_TRUE(slow.ok()) << slow.status();
   EXPECT_EQ(slow->X.rows(), 48);
   EXPECT_EQ(slow->X.cols(), 6);
@@ -320,22 +328,22 @@ TEST(TranslateFeatures, TimingResamplesByTheTempoRatio) {
   nnsf::NnsfOptions untimed = o;
   untimed.timing = false;
   absl::StatusOr<TranslatedFeatures> plain =
-      TranslateFeatures(h.model, tempo, kNoMoments, untimed, h.X_src, 0, 1, 30.0);
+      TranslateFeatures(h.model, Stats(tempo, kNoMoments), {}, untimed, h.X_src, 0, 1, 30.0);
   ASSERT_TRUE(plain.ok()) << plain.status();
   EXPECT_EQ(plain->X.rows(), 24);
   EXPECT_LT((slow->X.row(0) - plain->X.row(0)).norm(), 1e-12);
   EXPECT_LT((slow->X.row(47) - plain->X.row(23)).norm(), 1e-12);
 
-  absl::StatusOr<TranslatedFeatures> fast = TranslateFeatures(h.model, tempo, kNoMoments, o, h.X_src, 1, 0, 30.0);
+  absl::StatusOr<TranslatedFeatures> fast = TranslateFeatures(h.model, Stats(tempo, kNoMoments), {}, o, h.X_src, 1, 0, 30.0);
   ASSERT_TRUE(fast.ok()) << fast.status();
   EXPECT_EQ(fast->X.rows(), 12);
   EXPECT_DOUBLE_EQ(fast->time_scale, 0.5);
-  absl::StatusOr<TranslatedFeatures> same = TranslateFeatures(h.model, tempo, kNoMoments, o, h.X_src, 1, 1, 30.0);
+  absl::StatusOr<TranslatedFeatures> same = TranslateFeatures(h.model, Stats(tempo, kNoMoments), {}, o, h.X_src, 1, 1, 30.0);
   ASSERT_TRUE(same.ok()) << same.status();
   EXPECT_EQ(same->X.rows(), 24);
   // A tempo vector of the wrong size turns timing off.
   absl::StatusOr<TranslatedFeatures> no_tempo =
-      TranslateFeatures(h.model, Eigen::VectorXd(), kNoMoments, o, h.X_src, 0, 1, 30.0);
+      TranslateFeatures(h.model, Stats(Eigen::VectorXd(), kNoMoments), {}, o, h.X_src, 0, 1, 30.0);
   ASSERT_TRUE(no_tempo.ok()) << no_tempo.status();
   EXPECT_EQ(no_tempo->X.rows(), 24);
 }
@@ -345,7 +353,7 @@ TEST(TranslateFeatures, SmoothingDecodesSmoothedCodes) {
   nnsf::NnsfOptions o = TranslateOptions();
   o.smooth_seconds = 0.1;  // 3 frames at 30 fps
   absl::StatusOr<TranslatedFeatures> t =
-      TranslateFeatures(h.model, Eigen::VectorXd::Zero(2), kNoMoments, o, h.X_src, 0, 1, 30.0);
+      TranslateFeatures(h.model, Stats(Eigen::VectorXd::Zero(2), kNoMoments), {}, o, h.X_src, 0, 1, 30.0);
   ASSERT_TRUE(t.ok()) << t.status();
   const Eigen::MatrixXd want = motion::SmoothRows(t->codes, 3.0) * h.model.V[1];
   EXPECT_LT((t->X - want).norm(), 1e-12 * (1 + want.norm()));
@@ -357,14 +365,14 @@ TEST(TranslateFeatures, RejectsBadArguments) {
   const nnsf::NnsfOptions o = TranslateOptions();
   const Eigen::VectorXd tempo = Eigen::VectorXd::Zero(2);
   for (double fps : {0.0, -30.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
-    absl::StatusOr<TranslatedFeatures> t = TranslateFeatures(h.model, tempo, kNoMoments, o, h.X_src, 0, 1, fps);
+    absl::StatusOr<TranslatedFeatures> t = TranslateFeatures(h.model, Stats(tempo, kNoMoments), {}, o, h.X_src, 0, 1, fps);
     EXPECT_EQ(t.status().code(), absl::StatusCode::kInvalidArgument) << "fps " << fps;
     EXPECT_THAT(t.status().message(), HasSubstr("fps"));
   }
-  EXPECT_FALSE(TranslateFeatures(h.model, tempo, kNoMoments, o, h.X_src, 0, 2, 30.0).ok());
-  EXPECT_FALSE(TranslateFeatures(h.model, tempo, kNoMoments, o, h.X_src, -1, 0, 30.0).ok());
-  EXPECT_FALSE(TranslateFeatures(h.model, tempo, kNoMoments, o, Eigen::MatrixXd(0, 6), 0, 1, 30.0).ok());
-  EXPECT_THAT(TranslateFeatures(h.model, tempo, kNoMoments, o, h.X_src.leftCols(5), 0, 1, 30.0).status().message(),
+  EXPECT_FALSE(TranslateFeatures(h.model, Stats(tempo, kNoMoments), {}, o, h.X_src, 0, 2, 30.0).ok());
+  EXPECT_FALSE(TranslateFeatures(h.model, Stats(tempo, kNoMoments), {}, o, h.X_src, -1, 0, 30.0).ok());
+  EXPECT_FALSE(TranslateFeatures(h.model, Stats(tempo, kNoMoments), {}, o, Eigen::MatrixXd(0, 6), 0, 1, 30.0).ok());
+  EXPECT_THAT(TranslateFeatures(h.model, Stats(tempo, kNoMoments), {}, o, h.X_src.leftCols(5), 0, 1, 30.0).status().message(),
               HasSubstr("columns"));
 }
 
@@ -410,7 +418,7 @@ TEST(TranslateFeatures, MomentsTransferMovesMeanAndSpread) {
   nnsf::NnsfOptions o = TranslateOptions();
   o.transfer = "moments";
   absl::StatusOr<TranslatedFeatures> t =
-      TranslateFeatures(model, Eigen::VectorXd::Zero(2), moments, o, clips[0].X, 0, 1, 30.0);
+      TranslateFeatures(model, Stats(Eigen::VectorXd::Zero(2), moments), {}, o, clips[0].X, 0, 1, 30.0);
   ASSERT_TRUE(t.ok()) << t.status();
   EXPECT_LT((t->X - moved).norm(), 1e-12);
   // It needs no codes, so none are computed.
@@ -419,7 +427,7 @@ TEST(TranslateFeatures, MomentsTransferMovesMeanAndSpread) {
   // Without moments the moment transfers cannot run.
   for (const char* transfer : {"moments", "residual_moments"}) {
     o.transfer = transfer;
-    EXPECT_EQ(TranslateFeatures(model, Eigen::VectorXd::Zero(2), kNoMoments, o, clips[0].X, 0, 1,
+    EXPECT_EQ(TranslateFeatures(model, Stats(Eigen::VectorXd::Zero(2), kNoMoments), {}, o, clips[0].X, 0, 1,
                                 30.0)
                   .status()
                   .code(),
@@ -429,7 +437,7 @@ TEST(TranslateFeatures, MomentsTransferMovesMeanAndSpread) {
   // residual_moments = moments + the mean-free residual delta.
   o.transfer = "residual_moments";
   absl::StatusOr<TranslatedFeatures> rm =
-      TranslateFeatures(model, Eigen::VectorXd::Zero(2), moments, o, clips[0].X, 0, 1, 30.0);
+      TranslateFeatures(model, Stats(Eigen::VectorXd::Zero(2), moments), {}, o, clips[0].X, 0, 1, 30.0);
   ASSERT_TRUE(rm.ok()) << rm.status();
   ASSERT_EQ(rm->codes.rows(), clips[0].X.rows());
   Eigen::MatrixXd delta = rm->codes * (model.V[1] - model.V[0]);

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "core/sample/motion_generator.h"
+#include "core/skeleton/bones.h"
 #include "core/store/model_repository.h"
 
 namespace toonstyle::style {
@@ -128,6 +129,36 @@ TEST(StyleModel, TranslationTakesTargetProportionsAndKeepsSourceContent) {
     for (int f = 0; f < out->sequence.num_frames(); ++f) mean += Bones(out->sequence, f)[Index(Joint::kRKnee)];
     mean /= out->sequence.num_frames();
     EXPECT_LT(std::abs(mean - t_thigh), std::abs(mean - s_thigh));
+  }
+}
+
+// Whatever the mode and transfer, the service's translation is a body: no
+// bone longer than the target's reference length (in its own proportions)
+// or the template's (in template space).
+TEST(StyleModel, EveryTranslationIsASkeletonOnTheTargetsBones) {
+  const auto lib = Library();
+  for (const char* mode : {"paper", "aligned"}) {
+    for (const char* transfer : {"codes", "moments", "residual_moments", "angles"}) {
+      nnsf::NnsfOptions o = DefaultTranslationOptions();
+      o.rank = 8;
+      o.max_iter = o.pooled_iter = o.encode_iter = 40;
+      o.mode = mode;
+      o.transfer = transfer;
+      auto model = TrainStyleModel(lib, o);
+      ASSERT_TRUE(model.ok()) << model.status();
+      for (const SkeletonSequence& src : {lib[0], lib[7]}) {
+        for (const std::string& target : model->characters) {
+          auto out = Translate(*model, src, src.character, target);
+          ASSERT_TRUE(out.ok()) << mode << "/" << transfer << ": " << out.status();
+          const int t = *model->CharacterIndex(target);
+          Eigen::MatrixXd rel = out->sequence.points;
+          for (int j = kNumJoints - 1; j >= 0; --j) rel.middleCols(2 * j, 2) -= out->sequence.points.leftCols(2);
+          const Eigen::VectorXd stretch = MaxBoneStretch(rel, model->proportions[t]);
+          EXPECT_LE(stretch.maxCoeff(), 1 + 1e-9) << mode << "/" << transfer << " into " << target;
+          EXPECT_LE(MaxBoneStretch(out->template_sequence.points, TemplateProportion()).maxCoeff(), 1 + 1e-9);
+        }
+      }
+    }
   }
 }
 
