@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "core/skeleton/bones.h"
 
@@ -16,6 +17,27 @@ Eigen::MatrixXd Unwrap(Eigen::MatrixXd a) {
       a(t, c) = a(t - 1, c) + std::remainder(a(t, c) - a(t - 1, c), 2 * M_PI);
   }
   return a;
+}
+
+// The style moments of per-clip signals: values(i) is clip i's #frames by
+// dim signal; its mean and log(std + floor) per column, fitted additively.
+StyleMoments FitSignalMoments(const std::vector<FeatureClip>& clips,
+                              const std::function<Eigen::MatrixXd(Eigen::Index)>& values, Eigen::Index dim,
+                              double floor, int num_characters, int num_classes) {
+  const Eigen::Index n = static_cast<Eigen::Index>(clips.size());
+  Eigen::MatrixXd mean(n, dim), log_std(n, dim);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::MatrixXd x = values(i);
+    const Eigen::RowVectorXd m = x.colwise().mean();
+    mean.row(i) = m;
+    const Eigen::RowVectorXd sd =
+        ((x.rowwise() - m).colwise().squaredNorm() / std::max<double>(1.0, x.rows())).cwiseSqrt();
+    log_std.row(i) = (sd.array() + floor).log().matrix();
+  }
+  StyleMoments out;
+  out.mean = FitAdditive(clips, mean, num_characters, num_classes);
+  out.log_std = FitAdditive(clips, log_std, num_characters, num_classes);
+  return out;
 }
 
 }  // namespace
@@ -82,21 +104,9 @@ Eigen::VectorXd FitTempo(const std::vector<FeatureClip>& clips, int num_characte
 
 StyleMoments FitMoments(const std::vector<FeatureClip>& clips, int num_characters,
                         int num_classes) {
-  const Eigen::Index n = static_cast<Eigen::Index>(clips.size());
   const Eigen::Index d = clips.empty() ? 0 : clips[0].X.cols();
-  Eigen::MatrixXd mean(n, d), log_std(n, d);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::MatrixXd& x = clips[i].X;
-    const Eigen::RowVectorXd m = x.colwise().mean();
-    mean.row(i) = m;
-    const Eigen::RowVectorXd sd =
-        ((x.rowwise() - m).colwise().squaredNorm() / std::max<double>(1.0, x.rows())).cwiseSqrt();
-    log_std.row(i) = (sd.array() + kMomentStdFloor).log().matrix();
-  }
-  StyleMoments out;
-  out.mean = FitAdditive(clips, mean, num_characters, num_classes);
-  out.log_std = FitAdditive(clips, log_std, num_characters, num_classes);
-  return out;
+  return FitSignalMoments(clips, [&](Eigen::Index i) { return clips[i].X; }, d, kMomentStdFloor, num_characters,
+                          num_classes);
 }
 
 Eigen::MatrixXd TransferMoments(const Eigen::MatrixXd& X, const StyleMoments& m, int src, int tgt) {
@@ -154,24 +164,20 @@ Eigen::MatrixXd TransferAngles(const Eigen::MatrixXd& postures, const StyleMomen
 StyleMoments FitCodeMoments(const std::vector<FeatureClip>& clips,
                             const std::vector<Eigen::MatrixXd>& codes, int num_characters,
                             int num_classes) {
-  const Eigen::Index n = static_cast<Eigen::Index>(clips.size());
-  const Eigen::Index k = codes.empty() ? 0 : codes[0].cols();
-  Eigen::MatrixXd mean(n, k), log_std(n, k);
+  // Each clip's rows of its character's stacked codes, in input order.
+  std::vector<Eigen::Index> first(clips.size());
   std::vector<Eigen::Index> next(static_cast<size_t>(num_characters), 0);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const int c = clips[i].character;
-    const Eigen::MatrixXd u = codes[c].middleRows(next[c], clips[i].X.rows());
-    next[c] += clips[i].X.rows();
-    const Eigen::RowVectorXd m = u.colwise().mean();
-    mean.row(i) = m;
-    const Eigen::RowVectorXd sd =
-        ((u.rowwise() - m).colwise().squaredNorm() / std::max<double>(1.0, u.rows())).cwiseSqrt();
-    log_std.row(i) = (sd.array() + kMomentStdFloor).log().matrix();
+  for (size_t i = 0; i < clips.size(); ++i) {
+    first[i] = next[clips[i].character];
+    next[clips[i].character] += clips[i].X.rows();
   }
-  StyleMoments out;
-  out.mean = FitAdditive(clips, mean, num_characters, num_classes);
-  out.log_std = FitAdditive(clips, log_std, num_characters, num_classes);
-  return out;
+  const Eigen::Index k = codes.empty() ? 0 : codes[0].cols();
+  return FitSignalMoments(
+      clips,
+      [&](Eigen::Index i) {
+        return Eigen::MatrixXd(codes[clips[i].character].middleRows(first[i], clips[i].X.rows()));
+      },
+      k, kMomentStdFloor, num_characters, num_classes);
 }
 
 Eigen::MatrixXd TransferCodeMoments(const Eigen::MatrixXd& codes, const StyleMoments& m, int src, int tgt) {

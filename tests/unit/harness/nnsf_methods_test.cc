@@ -7,6 +7,7 @@
 // how they translate share one training, methods that differ in training do
 // not).
 #include "core/harness/nnsf_methods.h"
+#include "tests/unit/harness/translated_frames.h"
 
 #include <cmath>
 #include <numbers>
@@ -18,12 +19,6 @@
 
 namespace toonstyle::harness {
 namespace {
-
-// The postures of a translation (the tests compare frames).
-absl::StatusOr<Eigen::MatrixXd> Frames(absl::StatusOr<TranslatedClip> t) {
-  if (!t.ok()) return t.status();
-  return std::move(t->frames);
-}
 
 using ::testing::HasSubstr;
 

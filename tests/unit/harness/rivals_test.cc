@@ -4,6 +4,7 @@
 // fills a held-out cell of a planted bilinear model; plus errors, notes,
 // determinism and concurrent translation.
 #include "core/harness/rivals.h"
+#include "tests/unit/harness/translated_frames.h"
 
 #include <cmath>
 #include <random>
@@ -15,12 +16,6 @@
 
 namespace toonstyle::harness {
 namespace {
-
-// The postures of a translation (the tests compare frames).
-absl::StatusOr<Eigen::MatrixXd> Frames(absl::StatusOr<TranslatedClip> t) {
-  if (!t.ok()) return t.status();
-  return std::move(t->frames);
-}
 
 using ::testing::HasSubstr;
 
