@@ -1,0 +1,6 @@
+toonstyle_add_test(toonstyle_deform_test
+  SOURCES cdt_test.cc mesh_test.cc mesh_real_test.cc mesh_checks.cc arap_test.cc
+  DEPS toonstyle::deform)
+toonstyle_add_test(toonstyle_deform_character_test
+  SOURCES character_test.cc
+  DEPS toonstyle::deform toonstyle::io toonstyle::sample)
