@@ -9,3 +9,18 @@ add_executable(toonstyle-eval toonstyle_eval.cc)
 target_link_libraries(toonstyle-eval PRIVATE toonstyle::harness toonstyle::store absl::strings absl::str_format
   absl::flags absl::flags_parse
   toonstyle::warnings)
+
+# raster_bench: the CPU mesh rasterizer on a real character at 1280x720 (issue 8),
+# against per-triangle cv::warpAffine; reads ../shared (or $TOONSTYLE_SHARED_DIR).
+add_executable(raster_bench raster_bench.cc)
+target_link_libraries(raster_bench PRIVATE toonstyle::raster absl::flags absl::flags_parse
+  toonstyle::warnings)
+target_compile_definitions(raster_bench PRIVATE
+  TOONSTYLE_DEFAULT_SHARED_DIR="${TOONSTYLE_DEFAULT_SHARED_DIR}")
+target_compile_options(raster_bench PRIVATE -O3)
+
+# toonstyle-deform-eval: every drawn character doing every motion (evaluation.md
+# "Character deformation"): distortion, handle error, stage timings, contact sheets.
+add_executable(toonstyle-deform-eval deform_eval.cc)
+target_link_libraries(toonstyle-deform-eval PRIVATE toonstyle::raster toonstyle::deform toonstyle::io
+  absl::flags absl::flags_parse absl::strings absl::str_format toonstyle::warnings)

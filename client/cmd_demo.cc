@@ -15,6 +15,9 @@
 #include "client/commands.h"
 #include "client/render_output.h"
 #include "client/train_watch.h"
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/sample/drawn_character.h"
 #include "core/sample/motion_generator.h"
 #include "core/skeleton/sequence_io.h"
 
@@ -26,7 +29,11 @@ constexpr char kDemoUsage[] =
     "Generates the sample library (3 characters x walk/jump/wave), imports it\n"
     "through the extractor, trains model NAME (default demo) on dataset\n"
     "'demo', translates a walk of the first character into the second's\n"
-    "style and renders DIR/demo.mp4 (source | translated | real example).\n"
+    "style and renders DIR/demo.mp4: the target character's drawing doing\n"
+    "the source walk | the translated walk | its own real walk (and the same\n"
+    "as skeletons in DIR/demo_skeleton.mp4).\n"
+    "  --character DIR  draw this AnimatedDrawings character folder instead of\n"
+    "                the built-in drawing of the target character\n"
     "  --out DIR     output folder (default toonstyle-demo)\n"
     "  --model NAME  model name (default demo)\n"
     "  --quick       fewer, shorter clips and fewer iterations\n"
@@ -77,11 +84,33 @@ absl::Status WaitForServices(const Endpoints& ep, double wait_s) {
   return absl::OkStatus();
 }
 
+// The built-in drawing of sample character `name` (core/sample), as a
+// Character message: PNGs and the 17 rest points.
+absl::Status SampleCharacterProto(const std::string& name, const sample::SampleOptions& so, v1::Character* out) {
+  const std::vector<sample::SampleCharacterTraits> traits = sample::SampleCharacters(so.num_characters, so.seed);
+  for (size_t i = 0; i < traits.size(); ++i) {
+    if (traits[i].name != name) continue;
+    const sample::DrawnCharacter d = sample::DrawCharacter(traits[i], static_cast<int>(i));
+    std::vector<uchar> texture, mask;
+    if (!cv::imencode(".png", d.texture, texture) || !cv::imencode(".png", d.mask, mask))
+      return absl::InternalError("cannot encode the sample character's images");
+    out->set_name(name);
+    out->set_texture_png(std::string(texture.begin(), texture.end()));
+    out->set_mask_png(std::string(mask.begin(), mask.end()));
+    for (Eigen::Index j = 0; j < d.rest.rows(); ++j) {
+      out->add_rest_points(d.rest(j, 0));
+      out->add_rest_points(d.rest(j, 1));
+    }
+    return absl::OkStatus();
+  }
+  return absl::NotFoundError(absl::StrCat("no sample character named '", name, "'"));
+}
+
 }  // namespace
 
 int RunDemo(const Endpoints& ep, const ArgList& raw) {
   ArgSpec spec;
-  spec.value_flags = {"out", "model", "wait", "rank"};
+  spec.value_flags = {"out", "model", "wait", "rank", "character"};
   spec.bool_flags = {"quick"};
   int code = 0;
   auto args = ParseOrExit("demo", raw, spec, kDemoUsage, &code);
@@ -225,8 +254,18 @@ int RunDemo(const Endpoints& ep, const ArgList& raw) {
   render.set_format(v1::OUTPUT_FORMAT_MP4);
   RendererClient renderer(ep.renderer, ep.timeout_s);
   const auto video_path = dir / "demo.mp4";
-  auto rendered = RenderToPath(renderer, render, video_path.string());
+  // The drawn character: the target's own procedural drawing (or --character).
+  v1::RenderRequest drawn = render;
+  if (auto dir = args->Get("character")) {
+    if (auto st = LoadCharacterFolder(*dir, drawn.mutable_character()); !st.ok()) return Fail("demo", st);
+  } else {
+    if (auto st = SampleCharacterProto(b, so, drawn.mutable_character()); !st.ok()) return Fail("demo", st);
+  }
+  auto rendered = RenderToPath(renderer, drawn, video_path.string());
   if (!rendered.ok()) return Fail("demo", rendered.status());
+  const auto skeleton_path = dir / "demo_skeleton.mp4";
+  auto skeletons = RenderToPath(renderer, render, skeleton_path.string(), /*quiet=*/true);
+  if (!skeletons.ok()) return Fail("demo", skeletons.status());
   const double t_render = Seconds(t3);
   std::cerr << "[5/5] rendered " << video_path.string() << "\n";
 
@@ -245,6 +284,7 @@ int RunDemo(const Endpoints& ep, const ArgList& raw) {
             << "  outputs:     " << video_path.string() << " ("
             << rendered->frames << " frames, " << rendered->bytes
             << " bytes, render " << t_render << " s)\n"
+            << "               " << skeleton_path.string() << " (skeletons)\n"
             << "               " << translated_path.string() << "\n"
             << "               " << (dir / "samples").string() << "/\n"
             << "  total:       " << Seconds(t0) << " s\n";

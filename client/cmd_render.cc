@@ -21,10 +21,33 @@ constexpr char kRenderUsage[] =
     "                        directory, else mp4\n"
     "  --width W --height H  panel size in pixels (default 640 x 640)\n"
     "  --title T             panel title, repeatable (one per file, in order)\n"
-    "  --character-name N    label the first panel with a character name\n"
+    "  --character DIR       draw this character doing every sequence instead of\n"
+    "                        skeletons: an AnimatedDrawings character folder\n"
+    "                        (texture.png, mask.png, char_cfg.yaml)\n"
+    "  --character-name N    the character's name (with --character), or a\n"
+    "                        label on the first skeleton panel\n"
     "  --fps F               frame rate (default: the first sequence's)\n";
 
 }  // namespace
+
+absl::Status LoadCharacterFolder(const std::string& dir, v1::Character* out) {
+  struct File {
+    const char* name;
+    std::string* field;
+  } files[] = {{"texture.png", out->mutable_texture_png()},
+               {"mask.png", out->mutable_mask_png()},
+               {"char_cfg.yaml", out->mutable_char_cfg_yaml()}};
+  for (const File& f : files) {
+    auto bytes = ReadFileBytes((std::filesystem::path(dir) / f.name).string());
+    if (!bytes.ok()) {
+      return absl::Status(bytes.status().code(),
+                          absl::StrCat("character folder '", dir, "': ", bytes.status().message()));
+    }
+    *f.field = std::move(*bytes);
+  }
+  if (out->name().empty()) out->set_name(std::filesystem::path(dir).filename().string());
+  return absl::OkStatus();
+}
 
 absl::StatusOr<RenderSummary> RenderToPath(RendererClient& renderer,
                                            const v1::RenderRequest& request,
@@ -79,7 +102,7 @@ absl::StatusOr<RenderSummary> RenderToPath(RendererClient& renderer,
 int RunRender(const Endpoints& ep, const ArgList& raw) {
   ArgSpec spec;
   spec.value_flags = {"out", "format", "width", "height", "title",
-                      "character-name", "fps"};
+                      "character", "character-name", "fps"};
   int code = 0;
   auto args = ParseOrExit("render", raw, spec, kRenderUsage, &code);
   if (!args) return code;
@@ -118,6 +141,10 @@ int RunRender(const Endpoints& ep, const ArgList& raw) {
   }
   for (const auto& t : args->GetAll("title")) request.add_titles(t);
   if (auto n = args->Get("character-name")) request.mutable_character()->set_name(*n);
+  if (auto dir = args->Get("character")) {
+    auto st = LoadCharacterFolder(*dir, request.mutable_character());
+    if (!st.ok()) return Fail("render", st);
+  }
   request.mutable_style()->set_width(static_cast<int>(*width));
   request.mutable_style()->set_height(static_cast<int>(*height));
   request.set_fps(*fps);

@@ -18,6 +18,11 @@ struct RenderSummary {
   int files = 0;        // 1 for MP4, one per frame for PNG
 };
 
+// Fills a Character message from an AnimatedDrawings character folder
+// (texture.png, mask.png, char_cfg.yaml, sent as they are: the renderer
+// decodes and validates them); the name defaults to the folder's.
+absl::Status LoadCharacterFolder(const std::string& dir, v1::Character* out);
+
 // Runs `request` and writes to `out` (a file for MP4, a directory for PNG).
 absl::StatusOr<RenderSummary> RenderToPath(RendererClient& renderer,
                                            const v1::RenderRequest& request,

@@ -2,11 +2,13 @@
 # The README's main command: install what is missing, build, start the three
 # services on loopback, run `toonstyle demo` (generate sample motion, import
 # it, train an NNSF model, translate one character's walk into another's
-# style, render a side-by-side MP4), then stop the services.
+# style, render the target character's drawing doing it side by side as
+# MP4, and the same as skeletons), then stop the services.
 #   scripts/demo.sh [--out DIR] [--quick]     (default DIR: ./demo-out)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh
+# Only what the demo runs: the three services and the client (no tests).
+TOONSTYLE_TARGETS="toonstyle toonstyle-extractor toonstyle-model toonstyle-renderer" scripts/setup.sh
 
 PRESET="${TOONSTYLE_PRESET:-release}"
 BIN="build/${PRESET}"

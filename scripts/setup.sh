@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages toonstyle needs (only those missing), then
 # configures and builds the release preset. Used by both README commands and
-# by .ci/run. Set TOONSTYLE_PRESET=debug for the sanitizer build.
+# by .ci/run. Set TOONSTYLE_PRESET=debug for the sanitizer build, and
+# TOONSTYLE_TARGETS="a b ..." to build only those targets (the demo does:
+# a first run then compiles no test binaries).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -33,4 +35,9 @@ fi
 PRESET="${TOONSTYLE_PRESET:-release}"
 JOBS="${TOONSTYLE_JOBS:-$(nproc)}"
 cmake --preset "$PRESET" >/dev/null
-cmake --build --preset "$PRESET" -j "$JOBS"
+if [[ -n "${TOONSTYLE_TARGETS:-}" ]]; then
+  # shellcheck disable=SC2086  # a list of target names
+  cmake --build --preset "$PRESET" -j "$JOBS" --target ${TOONSTYLE_TARGETS}
+else
+  cmake --build --preset "$PRESET" -j "$JOBS"
+fi

@@ -5,11 +5,15 @@
 #include <opencv2/imgcodecs.hpp>
 #include <vector>
 
+#include <opencv2/imgproc.hpp>
+
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/raster/video.h"
 #include "services/common/convert.h"
-#include "services/renderer/panel_composer.h"
+#include "core/deform/character.h"
+#include "core/deform/deformer.h"
+#include "core/raster/panels.h"
 
 namespace toonstyle::service {
 namespace {
@@ -20,6 +24,35 @@ absl::Status Cancelled(int frame) {
 }
 
 }  // namespace
+
+absl::StatusOr<std::shared_ptr<const deform::CharacterDeformer>> CharacterFromRequest(
+    const v1::Character& proto) {
+  const std::vector<double> rest(proto.rest_points().begin(), proto.rest_points().end());
+  absl::StatusOr<deform::Character> c = deform::CharacterFromImages(
+      proto.name().empty() ? "character" : proto.name(), proto.texture_png(), proto.mask_png(), rest,
+      proto.char_cfg_yaml());
+  if (!c.ok()) return absl::InvalidArgumentError(absl::StrCat("character: ", c.status().message()));
+  absl::StatusOr<deform::CharacterDeformer> d = deform::CharacterDeformer::Create(*c);
+  if (!d.ok()) return absl::InvalidArgumentError(absl::StrCat("character: ", d.status().message()));
+  return std::make_shared<const deform::CharacterDeformer>(*std::move(d));
+}
+
+raster::CharacterRenderOptions CharacterOptions(const raster::SkeletonRenderOptions& o) {
+  raster::CharacterRenderOptions c;
+  c.width = o.width;
+  c.height = o.height;
+  c.margin = o.margin;
+  c.background_color = o.background_color;
+  if (!o.background.empty()) {
+    if (o.background.channels() == 1) {
+      cv::cvtColor(o.background, c.background, cv::COLOR_GRAY2BGR);
+    } else {
+      c.background = o.background;
+    }
+  }
+  c.for_video = o.for_video;
+  return c;
+}
 
 absl::StatusOr<cv::Scalar> ParseHexColor(const std::string& text) {
   if (text.empty()) return cv::Scalar(255, 255, 255);
@@ -115,11 +148,21 @@ absl::Status RunRender(const v1::RenderRequest& request,
   }
   std::vector<std::string> titles(request.titles().begin(),
                                   request.titles().end());
-  std::vector<std::string> labels;
-  if (!request.character().name().empty()) {
-    labels.push_back(request.character().name());
+  absl::StatusOr<raster::PanelComposer> composer = absl::UnknownError("");
+  if (!request.character().texture_png().empty()) {
+    // The drawn character does every panel's motion (issue 8).
+    absl::StatusOr<std::shared_ptr<const deform::CharacterDeformer>> deformer =
+        CharacterFromRequest(request.character());
+    if (!deformer.ok()) return deformer.status();
+    composer = raster::PanelComposer::Characters(*deformer, sequences,
+                                                 CharacterOptions(*options), titles);
+  } else {
+    std::vector<std::string> labels;
+    if (!request.character().name().empty()) {
+      labels.push_back(request.character().name());
+    }
+    composer = raster::PanelComposer::Skeletons(sequences, *options, titles, labels);
   }
-  auto composer = PanelComposer::Create(sequences, *options, titles, labels);
   if (!composer.ok()) return composer.status();
   // Held frames are drawn too, so the work is longest * panels.
   const long long work =
@@ -138,7 +181,9 @@ absl::Status RunRender(const v1::RenderRequest& request,
   if (request.format() == v1::OUTPUT_FORMAT_PNG_SEQUENCE) {
     for (int f = 0; f < total; ++f) {
       if (cancelled && cancelled()) return Cancelled(f);
-      auto png = raster::EncodePng(composer->ComposeFrame(f));
+      absl::StatusOr<cv::Mat> frame = composer->ComposeFrame(f);
+      if (!frame.ok()) return frame.status();
+      auto png = raster::EncodePng(*frame);
       if (!png.ok()) return png.status();
       v1::RenderChunk chunk;
       chunk.set_frames_done(f + 1);
@@ -167,8 +212,17 @@ absl::Status RunRender(const v1::RenderRequest& request,
     }
     return true;
   };
+  absl::Status frame_error;
   auto mp4 = raster::EncodeMp4(
-      total, [&](int f) { return composer->ComposeFrame(f); }, fps, progress);
+      total,
+      [&](int f) {
+        absl::StatusOr<cv::Mat> frame = composer->ComposeFrame(f);
+        if (frame.ok()) return *std::move(frame);
+        frame_error = frame.status();
+        return cv::Mat();  // the encoder stops at an empty frame
+      },
+      fps, progress);
+  if (!frame_error.ok()) return frame_error;
   if (!mp4.ok()) {
     if (sink_gone || (cancelled && cancelled())) {
       return absl::CancelledError("render cancelled by the client");

@@ -14,10 +14,13 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <string>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/deform/deformer.h"
+#include "core/raster/character_renderer.h"
 #include "core/raster/skeleton_renderer.h"
 #include "toonstyle/v1/renderer.pb.h"
 
@@ -49,7 +52,19 @@ absl::StatusOr<cv::Scalar> ParseHexColor(const std::string& text);
 absl::StatusOr<raster::SkeletonRenderOptions> RenderOptionsFromRequest(
     const v1::RenderRequest& request, const RenderLimits& limits);
 
-// Runs the whole request; OK once every chunk went out.
+// The request's drawn character (texture + mask + rest points or a
+// char_cfg.yaml), meshed and factorized; InvalidArgument naming what is
+// wrong.
+absl::StatusOr<std::shared_ptr<const deform::CharacterDeformer>> CharacterFromRequest(
+    const v1::Character& character);
+
+// The character renderer's options from the skeleton ones (size, margin,
+// background, video).
+raster::CharacterRenderOptions CharacterOptions(const raster::SkeletonRenderOptions& options);
+
+// Runs the whole request; OK once every chunk went out. With a character
+// (texture_png set) every panel is the drawn character doing its sequence;
+// otherwise skeletons.
 absl::Status RunRender(const v1::RenderRequest& request,
                        const RenderLimits& limits, const ChunkSink& sink,
                        const CancelledPredicate& cancelled);

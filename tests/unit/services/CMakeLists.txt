@@ -9,4 +9,5 @@ toonstyle_add_test(toonstyle_services_test
     toonstyle::service_common
     toonstyle_extractor_lib
     toonstyle_renderer_lib
-    toonstyle_client_args)
+    toonstyle_client_args
+    toonstyle::sample)

@@ -1,11 +1,17 @@
-// services/renderer: panel composition and the Render request pipeline.
+// services/renderer: the Render request pipeline.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "core/sample/motion_generator.h"
+#include "tests/support/shared_data.h"
 
 #include "services/common/convert.h"
-#include "services/renderer/panel_composer.h"
 #include "services/renderer/render_job.h"
 
 namespace toonstyle::service {
@@ -26,89 +32,6 @@ SkeletonSequence Figure(int frames, double step) {
     }
   }
   return s;
-}
-
-raster::SkeletonRenderOptions SmallOptions() {
-  raster::SkeletonRenderOptions o;
-  o.width = 64;
-  o.height = 48;
-  return o;
-}
-
-TEST(PanelComposer, HeldFrameClampsToLastFrame) {
-  EXPECT_EQ(HeldFrame(0, 5), 0);
-  EXPECT_EQ(HeldFrame(4, 5), 4);
-  EXPECT_EQ(HeldFrame(9, 5), 4);
-}
-
-TEST(PanelComposer, PanelsSideBySideShorterOneHolds) {
-  auto composer = PanelComposer::Create({Figure(3, 10), Figure(8, 10)},
-                                        SmallOptions(), {}, {});
-  ASSERT_TRUE(composer.ok()) << composer.status();
-  EXPECT_EQ(composer->num_frames(), 8);
-  EXPECT_EQ(composer->num_panels(), 2);
-  const cv::Mat f2 = composer->ComposeFrame(2);
-  const cv::Mat f7 = composer->ComposeFrame(7);
-  ASSERT_EQ(f7.cols, 128);
-  ASSERT_EQ(f7.rows, 48);
-  const cv::Rect left(0, 0, 64, 48), right(64, 0, 64, 48);
-  // The 3-frame panel shows its last frame from frame 2 on ...
-  EXPECT_EQ(cv::norm(f2(left), f7(left), cv::NORM_L1), 0.0);
-  // ... while the 8-frame panel keeps moving.
-  EXPECT_GT(cv::norm(f2(right), f7(right), cv::NORM_L1), 0.0);
-}
-
-// Rows of a panel that hold anything but the background.
-int InkRows(const cv::Mat& panel) {
-  int rows = 0;
-  for (int r = 0; r < panel.rows; ++r) {
-    for (int c = 0; c < panel.cols; ++c) {
-      const cv::Vec3b px = panel.at<cv::Vec3b>(r, c);
-      if (px[0] < 200 || px[1] < 200 || px[2] < 200) {
-        ++rows;
-        break;
-      }
-    }
-  }
-  return rows;
-}
-
-TEST(PanelComposer, PanelsShareOneScaleSoSizesCompare) {
-  // The same standing figure, the second twice as tall: alone each fills its
-  // frame; side by side the second must be drawn about twice as tall.
-  SkeletonSequence small = Figure(1, 0), big = Figure(1, 0);
-  big.points *= 2.0;
-  raster::SkeletonRenderOptions o;
-  o.width = 160;
-  o.height = 160;
-  auto alone = PanelComposer::Create({small}, o, {}, {});
-  ASSERT_TRUE(alone.ok()) << alone.status();
-  auto both = PanelComposer::Create({small, big}, o, {}, {});
-  ASSERT_TRUE(both.ok()) << both.status();
-  const cv::Mat f = both->ComposeFrame(0);
-  const int h_small = InkRows(f(cv::Rect(0, 0, 160, 160)));
-  const int h_big = InkRows(f(cv::Rect(160, 0, 160, 160)));
-  EXPECT_NEAR(static_cast<double>(h_big) / h_small, 2.0, 0.25)
-      << h_small << " vs " << h_big;
-  EXPECT_GT(InkRows(alone->ComposeFrame(0)), h_small + 20);
-}
-
-TEST(PanelComposer, TitleIsDrawnInTheTopBand) {
-  auto plain = PanelComposer::Create({Figure(2, 1)}, SmallOptions(), {}, {});
-  auto titled =
-      PanelComposer::Create({Figure(2, 1)}, SmallOptions(), {"source"}, {});
-  ASSERT_TRUE(plain.ok() && titled.ok());
-  const cv::Mat a = plain->ComposeFrame(0), b = titled->ComposeFrame(0);
-  const cv::Rect top(0, 0, 64, 10), bottom(0, 38, 64, 10);
-  EXPECT_GT(cv::norm(a(top), b(top), cv::NORM_L1), 0.0);
-  EXPECT_EQ(cv::norm(a(bottom), b(bottom), cv::NORM_L1), 0.0);
-}
-
-TEST(PanelComposer, ErrorsNameThePanel) {
-  auto empty = PanelComposer::Create({Figure(2, 1), Figure(0, 1)},
-                                     SmallOptions(), {}, {});
-  EXPECT_THAT(std::string(empty.status().message()), HasSubstr("panels[0]"));
-  EXPECT_FALSE(PanelComposer::Create({}, SmallOptions(), {}, {}).ok());
 }
 
 v1::RenderRequest Request(int frames, v1::OutputFormat format) {
@@ -191,6 +114,67 @@ TEST(RunRender, LimitsAndBadRequestsAreRejected) {
   color.mutable_style()->set_background_color("blue");
   EXPECT_THAT(std::string(RunRender(color, {}, sink, nullptr).message()),
               HasSubstr("background_color"));
+}
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+// A real drawn character (../shared, read in place) doing a motion, to MP4:
+// every frame is there at the requested size.
+TEST(RunRender, ADrawnCharacterRendersToMp4WithEveryFrame) {
+  const std::string dir = TOONSTYLE_SHARED_FILE("data/animated_drawings/characters/char2");
+  v1::RenderRequest r;
+  sample::SampleOptions so;
+  so.frames_per_clip = 24;
+  absl::StatusOr<SkeletonSequence> walk = sample::GenerateClip(sample::SampleCharacter(0, 7), "walk", 0, so);
+  ASSERT_TRUE(walk.ok());
+  *r.mutable_sequence() = ToProto(*walk);
+  r.mutable_style()->set_width(200);
+  r.mutable_style()->set_height(240);
+  r.set_format(v1::OUTPUT_FORMAT_MP4);
+  v1::Character* c = r.mutable_character();
+  c->set_name("char2");
+  c->set_texture_png(ReadAll(dir + "/texture.png"));
+  c->set_mask_png(ReadAll(dir + "/mask.png"));
+  c->set_char_cfg_yaml(ReadAll(dir + "/char_cfg.yaml"));
+  std::string bytes;
+  auto st = RunRender(r, RenderLimits{}, [&](const v1::RenderChunk& chunk) {
+    bytes += chunk.data();
+    return true;
+  }, nullptr);
+  ASSERT_TRUE(st.ok()) << st;
+  const std::string path = ::testing::TempDir() + "/character.mp4";
+  {
+    std::ofstream f(path, std::ios::binary);
+    f << bytes;
+  }
+  cv::VideoCapture video(path);
+  ASSERT_TRUE(video.isOpened());
+  int frames = 0;
+  cv::Mat img, first;
+  while (video.read(img)) {
+    EXPECT_EQ(img.cols, 200);
+    EXPECT_EQ(img.rows, 240);
+    if (frames == 0) first = img.clone();
+    ++frames;
+  }
+  EXPECT_EQ(frames, 24);
+  // Not a blank frame: the drawing's ink is there.
+  cv::Mat grey;
+  cv::cvtColor(first, grey, cv::COLOR_BGR2GRAY);
+  EXPECT_GT(cv::countNonZero(grey < 150), 200);
+}
+
+TEST(RunRender, ABadCharacterIsAClearError) {
+  auto sink = [](const v1::RenderChunk&) { return true; };
+  v1::RenderRequest r = Request(3, v1::OUTPUT_FORMAT_PNG_SEQUENCE);
+  r.mutable_character()->set_texture_png("not an image");
+  r.mutable_character()->set_mask_png("nor this");
+  const absl::Status st = RunRender(r, {}, sink, nullptr);
+  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(st.message()), HasSubstr("character"));
 }
 
 TEST(RunRender, CancellationStopsTheRender) {
