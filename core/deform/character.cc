@@ -76,9 +76,18 @@ absl::StatusOr<Character> CharacterFromImages(std::string name, std::string_view
   if (!mask.ok()) return mask.status();
   cv::threshold(*mask, c.mask, 127, 255, cv::THRESH_BINARY);
   switch (tex->channels()) {
-    case 4:
-      c.texture = *tex;
+    case 4: {
+      // The silhouette is the mask's, whatever the texture's alpha says
+      // (AnimatedDrawings' texture.png is opaque everywhere).
+      if (tex->size() != c.mask.size())
+        return absl::InvalidArgumentError(absl::StrFormat("texture is %dx%d but the mask %dx%d", tex->cols, tex->rows,
+                                                          c.mask.cols, c.mask.rows));
+      std::vector<cv::Mat> ch;
+      cv::split(*tex, ch);
+      cv::multiply(ch[3], c.mask, ch[3], 1.0 / 255.0);
+      cv::merge(ch, c.texture);
       break;
+    }
     case 3:
     case 1: {
       cv::Mat bgr;

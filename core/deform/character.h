@@ -25,7 +25,7 @@ namespace toonstyle::deform {
 
 struct Character {
   std::string name;
-  cv::Mat texture;       // CV_8UC4 BGRA, straight alpha (the mask where the file has none)
+  cv::Mat texture;       // CV_8UC4 BGRA, straight alpha, zero outside the mask
   cv::Mat mask;          // CV_8UC1, 255 inside the silhouette, 0 outside
   Eigen::MatrixXd rest;  // 17 by 2 key points in image pixels
 };
@@ -39,7 +39,7 @@ inline constexpr int kMaxCharacterSide = 8192;
 absl::Status ValidateCharacter(const Character& c);
 
 // From encoded images (PNG or anything OpenCV reads): texture (BGR or BGRA;
-// without alpha the mask is its alpha), mask (grey or colour: > 127 is
+// its alpha becomes alpha x mask, so the mask is the silhouette), mask (grey or colour: > 127 is
 // inside), and a rest pose from either 34 numbers (x, y per key point) or a
 // char_cfg.yaml text (when rest_points is empty).
 absl::StatusOr<Character> CharacterFromImages(std::string name, std::string_view texture_bytes,

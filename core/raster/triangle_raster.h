@@ -8,7 +8,8 @@
 // With |coordinates| < 2^28 units every E, its per-pixel step and the split
 // functions G = tx (X - px) + ty (Y - py) are exact in int64, so the top-left
 // rule splits the pixel centres of a shared edge exactly, and a row's spans
-// are found by integer division instead of per-pixel tests.
+// come from exact integer arithmetic (a quotient-and-remainder walker per
+// edge down the rows) instead of per-pixel tests.
 //
 // Thread-safety: pure functions; DrawTriangleRows writes only rows
 // [row0, row1) of the canvas, so calls on disjoint row ranges may run at once.
