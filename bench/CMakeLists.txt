@@ -24,3 +24,9 @@ target_compile_options(raster_bench PRIVATE -O3)
 add_executable(toonstyle-deform-eval deform_eval.cc)
 target_link_libraries(toonstyle-deform-eval PRIVATE toonstyle::raster toonstyle::deform toonstyle::io
   absl::flags absl::flags_parse absl::strings absl::str_format toonstyle::warnings)
+
+# arap_bench: per-frame two-step ARAP on a real character vs re-factorizing each frame.
+add_executable(arap_bench arap_bench.cc)
+target_link_libraries(arap_bench PRIVATE toonstyle::deform toonstyle::io absl::flags absl::flags_parse
+  toonstyle::warnings)
+target_compile_options(arap_bench PRIVATE -O3)
