@@ -11,24 +11,16 @@
 namespace toonstyle::raster {
 namespace {
 
-class SkeletonPanel final : public PanelSource {
+// A renderer as a panel: SkeletonRenderer or CharacterRenderer.
+template <class Renderer>
+class RendererPanel final : public PanelSource {
  public:
-  explicit SkeletonPanel(SkeletonRenderer r) : r_(std::move(r)) {}
+  explicit RendererPanel(Renderer r) : r_(std::move(r)) {}
   int num_frames() const override { return r_.num_frames(); }
   absl::StatusOr<cv::Mat> Frame(int f) const override { return r_.RenderFrame(f); }
 
  private:
-  SkeletonRenderer r_;
-};
-
-class CharacterPanel final : public PanelSource {
- public:
-  explicit CharacterPanel(CharacterRenderer r) : r_(std::move(r)) {}
-  int num_frames() const override { return r_.num_frames(); }
-  absl::StatusOr<cv::Mat> Frame(int f) const override { return r_.RenderFrame(f); }
-
- private:
-  CharacterRenderer r_;
+  Renderer r_;
 };
 
 std::string PanelName(size_t i) { return i == 0 ? std::string("sequence") : absl::StrCat("panels[", i - 1, "]"); }
@@ -115,7 +107,7 @@ absl::StatusOr<PanelComposer> PanelComposer::Skeletons(const std::vector<Skeleto
     }
     absl::StatusOr<SkeletonRenderer> r = SkeletonRenderer::Create(sequences[i], o);
     if (!r.ok()) return absl::Status(r.status().code(), absl::StrCat(PanelName(i), ": ", r.status().message()));
-    panels.push_back(std::make_unique<SkeletonPanel>(*std::move(r)));
+    panels.push_back(std::make_unique<RendererPanel<SkeletonRenderer>>(*std::move(r)));
     out_titles.push_back(std::move(title));
   }
   return Create(std::move(panels), std::move(out_titles));
@@ -144,7 +136,7 @@ absl::StatusOr<PanelComposer> PanelComposer::Characters(std::shared_ptr<const de
     o.shared_scale = scale;
     absl::StatusOr<CharacterRenderer> r = CharacterRenderer::Create(deformer, std::move(kps[i]), o);
     if (!r.ok()) return absl::Status(r.status().code(), absl::StrCat(PanelName(i), ": ", r.status().message()));
-    panels.push_back(std::make_unique<CharacterPanel>(*std::move(r)));
+    panels.push_back(std::make_unique<RendererPanel<CharacterRenderer>>(*std::move(r)));
   }
   return Create(std::move(panels), titles);
 }

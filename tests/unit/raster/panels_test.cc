@@ -6,6 +6,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "tests/support/figures.h"
+
 #include "core/sample/drawn_character.h"
 #include "core/sample/motion_generator.h"
 
@@ -14,20 +16,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-// A standing figure that slides right by `step` per frame.
-SkeletonSequence Figure(int frames, double step) {
-  SkeletonSequence s;
-  s.space = CoordinateSpace::kWorld;
-  s.points.resize(frames, kFeatureDim);
-  s.confidence = Eigen::MatrixXd::Ones(frames, kNumJoints);
-  for (int f = 0; f < frames; ++f) {
-    for (int j = 0; j < kNumJoints; ++j) {
-      s.points(f, 2 * j) = f * step + (j % 3) * 5.0;
-      s.points(f, 2 * j + 1) = j * 6.0;
-    }
-  }
-  return s;
-}
+SkeletonSequence Figure(int frames, double step) { return testing::SlidingFigure(frames, step); }
 
 SkeletonRenderOptions SmallOptions() {
   SkeletonRenderOptions o;

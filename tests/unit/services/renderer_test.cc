@@ -2,6 +2,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "tests/support/figures.h"
+
 #include <fstream>
 
 #include <opencv2/imgcodecs.hpp>
@@ -19,20 +21,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-// A standing figure that slides right by `step` per frame.
-SkeletonSequence Figure(int frames, double step) {
-  SkeletonSequence s;
-  s.space = CoordinateSpace::kWorld;
-  s.points.resize(frames, kFeatureDim);
-  s.confidence = Eigen::MatrixXd::Ones(frames, kNumJoints);
-  for (int f = 0; f < frames; ++f) {
-    for (int j = 0; j < kNumJoints; ++j) {
-      s.points(f, 2 * j) = f * step + (j % 3) * 5.0;
-      s.points(f, 2 * j + 1) = j * 6.0;
-    }
-  }
-  return s;
-}
+SkeletonSequence Figure(int frames, double step) { return testing::SlidingFigure(frames, step); }
 
 v1::RenderRequest Request(int frames, v1::OutputFormat format) {
   v1::RenderRequest r;
