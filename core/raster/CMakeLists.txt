@@ -2,7 +2,7 @@
 # (mesh_rasterizer, canvas_composite), encodes PNG / MP4.
 toonstyle_add_library(raster
   SOURCES skeleton_renderer.cc video.cc mesh_rasterizer.cc mesh_boundary.cc
-    triangle_raster.cc canvas_composite.cc character_renderer.cc panels.cc
+    triangle_raster.cc canvas_composite.cc character_renderer.cc panels.cc frame_prefetch.cc
   PUBLIC_DEPS toonstyle::deform toonstyle::skeleton Eigen3::Eigen absl::status absl::statusor ${OpenCV_LIBS}
   PRIVATE_DEPS absl::strings absl::str_format Threads::Threads)
 target_include_directories(toonstyle_raster PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <opencv2/imgcodecs.hpp>
+#include <mutex>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -13,6 +14,7 @@
 #include "services/common/convert.h"
 #include "core/deform/character.h"
 #include "core/deform/deformer.h"
+#include "core/raster/frame_prefetch.h"
 #include "core/raster/panels.h"
 
 namespace toonstyle::service {
@@ -212,17 +214,26 @@ absl::Status RunRender(const v1::RenderRequest& request,
     }
     return true;
   };
+  // Frames are drawn on a worker while the encoder takes them in order, so
+  // drawing overlaps encoding (the frames are independent).
   absl::Status frame_error;
-  auto mp4 = raster::EncodeMp4(
+  std::mutex error_mu;
+  raster::FramePrefetcher frames(
       total,
       [&](int f) {
         absl::StatusOr<cv::Mat> frame = composer->ComposeFrame(f);
         if (frame.ok()) return *std::move(frame);
-        frame_error = frame.status();
+        std::lock_guard<std::mutex> lock(error_mu);
+        if (frame_error.ok()) frame_error = frame.status();
         return cv::Mat();  // the encoder stops at an empty frame
       },
-      fps, progress);
-  if (!frame_error.ok()) return frame_error;
+      /*workers=*/1, /*depth=*/8);
+  auto mp4 = raster::EncodeMp4(
+      total, [&](int f) { return frames.Get(f); }, fps, progress);
+  {
+    std::lock_guard<std::mutex> lock(error_mu);
+    if (!frame_error.ok()) return frame_error;
+  }
   if (!mp4.ok()) {
     if (sink_gone || (cancelled && cancelled())) {
       return absl::CancelledError("render cancelled by the client");
