@@ -14,6 +14,7 @@ RUN apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq 
       libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler \
       libabsl-dev libeigen3-dev libopencv-dev libspdlog-dev nlohmann-json3-dev \
       libyaml-cpp-dev libsqlite3-dev libssl-dev \
+      libavcodec-dev libavformat-dev libavutil-dev libswscale-dev \
     && rm -rf /var/lib/apt/lists/*
 
 # Only the shared libraries the four binaries load (checked with ldd by
@@ -27,6 +28,7 @@ RUN apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq 
       libabsl20220623 libopencv-core406 libopencv-imgproc406 \
       libopencv-imgcodecs406 libopencv-videoio406 libspdlog1.10 libfmt9 \
       libyaml-cpp0.7 libsqlite3-0 libssl3 \
+      libavcodec59 libavformat59 libavutil57 libswscale6 \
     && rm -rf /var/lib/apt/lists/* \
     && dpkg --purge --force-depends libgl1-mesa-dri libllvm15 libz3-4 \
     && rm -rf /usr/share/doc/* /usr/share/man/* /usr/share/locale/* \

@@ -12,6 +12,7 @@ PACKAGES=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libeigen3-dev libopencv-dev libspdlog-dev nlohmann-json3-dev
   libyaml-cpp-dev libsqlite3-dev libssl-dev
+  libavcodec-dev libavformat-dev libavutil-dev libswscale-dev
   libgtest-dev libgmock-dev
   python3 python3-numpy ffmpeg
 )

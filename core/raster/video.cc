@@ -1,7 +1,5 @@
 #include "core/raster/video.h"
 
-#include <stdlib.h>  // mkdtemp
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -10,9 +8,10 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 
 #include "absl/strings/str_format.h"
+#include "core/raster/av_encoder.h"
+#include "core/raster/palette.h"
 
 namespace toonstyle::raster {
 namespace {
@@ -38,50 +37,6 @@ absl::StatusOr<cv::Mat> ToBgr(const cv::Mat& m, int i) {
       return absl::InvalidArgumentError(absl::StrFormat(
           "frame %d: expected 1, 3 or 4 channels, got %d", i, m.channels()));
   }
-}
-
-// A fresh private directory under the temp dir, removed on destruction, so
-// concurrent encodes never collide and nothing is left behind on errors.
-class TempDir {
- public:
-  static absl::StatusOr<TempDir> Make() {
-    std::error_code ec;
-    const fs::path base = fs::temp_directory_path(ec);
-    if (ec) {
-      return absl::InternalError("no temp directory: " + ec.message());
-    }
-    std::string tmpl = (base / "toonstyle_mp4_XXXXXX").string();
-    if (mkdtemp(tmpl.data()) == nullptr) {
-      return absl::InternalError("could not create a temp directory under " +
-                                 base.string());
-    }
-    return TempDir(tmpl);
-  }
-  TempDir(TempDir&& o) noexcept : path_(std::move(o.path_)) { o.path_.clear(); }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  TempDir& operator=(TempDir&&) = delete;
-  ~TempDir() {
-    if (path_.empty()) return;
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  explicit TempDir(fs::path p) : path_(std::move(p)) {}
-  fs::path path_;
-};
-
-absl::StatusOr<std::string> ReadFile(const fs::path& p) {
-  std::error_code ec;
-  const auto size = fs::file_size(p, ec);
-  std::ifstream in(p, std::ios::binary);
-  if (ec || !in) return absl::InternalError("cannot read back " + p.string());
-  std::string bytes(static_cast<size_t>(size), '\0');
-  in.read(bytes.data(), static_cast<std::streamsize>(size));
-  if (!in) return absl::InternalError("short read of " + p.string());
-  return bytes;
 }
 
 absl::Status ValidateCount(int num_frames) {
@@ -117,86 +72,93 @@ absl::StatusOr<std::string> EncodePng(const cv::Mat& image) {
   return std::string(buf.begin(), buf.end());
 }
 
-absl::StatusOr<Mp4Result> EncodeMp4Video(int num_frames,
-                                         const FrameSource& frame_source,
-                                         double fps,
-                                         const ProgressCallback& progress) {
-  if (absl::Status s = ValidateCount(num_frames); !s.ok()) return s;
-  if (absl::Status s = ValidateFps(fps); !s.ok()) return s;
-  if (!frame_source) return absl::InvalidArgumentError("frame_source is null");
+namespace {
 
-  absl::StatusOr<cv::Mat> first = ToBgr(frame_source(0), 0);
-  if (!first.ok()) return first.status();
-  const cv::Size size = first->size();
-  if (size.width % 2 != 0 || size.height % 2 != 0) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "frame size must be even for MP4 (yuv420p), got %dx%d", size.width,
-        size.height));
+// Frames 0..num_frames-1 through one AvEncoder (frame 0 already fetched).
+absl::StatusOr<Mp4Result> EncodeWith(VideoContainer container, int num_frames, const FrameSource& frame_source,
+                                     cv::Mat first, double fps, const ProgressCallback& progress,
+                                     const VideoEncodeOptions& options, const Palette* palette) {
+  const cv::Size size = first.size();
+  absl::StatusOr<std::unique_ptr<AvEncoder>> encoder =
+      AvEncoder::Open(container, size.width, size.height, fps, options, palette);
+  if (!encoder.ok()) return encoder.status();
+  const char* what = container == VideoContainer::kGif ? "GIF" : "MP4";
+  for (int i = 0; i < num_frames; ++i) {
+    absl::StatusOr<cv::Mat> frame = i == 0 ? absl::StatusOr<cv::Mat>(std::move(first)) : ToBgr(frame_source(i), i);
+    if (!frame.ok()) return frame.status();
+    if (frame->size() != size) {
+      return absl::InvalidArgumentError(absl::StrFormat("frame %d: size %dx%d differs from frame 0 (%dx%d)", i,
+                                                        frame->cols, frame->rows, size.width, size.height));
+    }
+    if (absl::Status s = (*encoder)->Add(*frame); !s.ok()) return s;
+    if (progress && !progress(i + 1, num_frames)) {
+      return absl::CancelledError(
+          absl::StrFormat("%s encoding cancelled after %d of %d frames", what, i + 1, num_frames));
+    }
   }
-  absl::StatusOr<TempDir> dir = TempDir::Make();
-  if (!dir.ok()) return dir.status();
-  const fs::path file = dir->path() / "video.mp4";
-
-  Mp4Result result;
-  try {
-    cv::VideoWriter writer;
-    // H.264 first: it is what browsers and most players accept.
-    for (const char* codec : {"avc1", "mp4v"}) {
-      const int fourcc =
-          cv::VideoWriter::fourcc(codec[0], codec[1], codec[2], codec[3]);
-      if (writer.open(file.string(), cv::CAP_FFMPEG, fourcc, fps, size, true) &&
-          writer.isOpened()) {
-        result.codec = codec;
-        break;
-      }
-    }
-    if (!writer.isOpened()) {
-      return absl::FailedPreconditionError(
-          "cv::VideoWriter could not open an MP4 encoder (tried fourcc avc1 "
-          "and mp4v with the FFmpeg backend); is OpenCV built with FFmpeg?");
-    }
-    for (int i = 0; i < num_frames; ++i) {
-      absl::StatusOr<cv::Mat> frame =
-          i == 0 ? std::move(first) : ToBgr(frame_source(i), i);
-      if (!frame.ok()) return frame.status();
-      if (frame->size() != size) {
-        return absl::InvalidArgumentError(absl::StrFormat(
-            "frame %d: size %dx%d differs from frame 0 (%dx%d)", i,
-            frame->cols, frame->rows, size.width, size.height));
-      }
-      writer.write(*frame);
-      if (progress && !progress(i + 1, num_frames)) {
-        return absl::CancelledError(
-            absl::StrFormat("MP4 encoding cancelled after %d of %d frames",
-                            i + 1, num_frames));
-      }
-    }
-    writer.release();
-  } catch (const cv::Exception& e) {
-    return absl::InternalError(std::string("MP4 encoding failed: ") + e.what());
-  }
-
-  absl::StatusOr<std::string> bytes = ReadFile(file);
+  absl::StatusOr<std::string> bytes = (*encoder)->Finish();
   if (!bytes.ok()) return bytes.status();
-  // An ISO-BMFF file starts with a box of type 'ftyp'.
-  if (bytes->size() < 8 || bytes->compare(4, 4, "ftyp") != 0) {
-    return absl::InternalError(absl::StrFormat(
-        "encoder (%s) produced %d bytes that are not an MP4 file",
-        result.codec, bytes->size()));
-  }
+  Mp4Result result;
   result.bytes = *std::move(bytes);
+  result.codec = (*encoder)->codec();
   result.width = size.width;
   result.height = size.height;
   result.num_frames = num_frames;
   return result;
 }
 
-absl::StatusOr<std::string> EncodeMp4(int num_frames,
-                                      const FrameSource& frame_source,
-                                      double fps,
-                                      const ProgressCallback& progress) {
+}  // namespace
+
+absl::StatusOr<Mp4Result> EncodeMp4Video(int num_frames, const FrameSource& frame_source, double fps,
+                                         const ProgressCallback& progress, const VideoEncodeOptions& options) {
+  if (absl::Status s = ValidateCount(num_frames); !s.ok()) return s;
+  if (absl::Status s = ValidateFps(fps); !s.ok()) return s;
+  if (!frame_source) return absl::InvalidArgumentError("frame_source is null");
+  absl::StatusOr<cv::Mat> first = ToBgr(frame_source(0), 0);
+  if (!first.ok()) return first.status();
+  if (first->cols % 2 != 0 || first->rows % 2 != 0) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "frame size must be even for MP4 (yuv420p), got %dx%d", first->cols, first->rows));
+  }
+  absl::StatusOr<Mp4Result> result = EncodeWith(VideoContainer::kMp4H264, num_frames, frame_source,
+                                                *std::move(first), fps, progress, options, nullptr);
+  if (!result.ok()) return result.status();
+  // An ISO-BMFF file starts with a box of type 'ftyp'.
+  if (result->bytes.size() < 8 || result->bytes.compare(4, 4, "ftyp") != 0) {
+    return absl::InternalError(absl::StrFormat("encoder (%s) produced %d bytes that are not an MP4 file",
+                                               result->codec, result->bytes.size()));
+  }
+  return result;
+}
+
+absl::StatusOr<std::string> EncodeGif(int num_frames, const FrameSource& frame_source, double fps,
+                                      const ProgressCallback& progress, int palette_samples) {
+  if (absl::Status s = ValidateCount(num_frames); !s.ok()) return s;
+  if (absl::Status s = ValidateFps(fps); !s.ok()) return s;
+  if (!frame_source) return absl::InvalidArgumentError("frame_source is null");
+  if (palette_samples < 1) {
+    return absl::InvalidArgumentError(absl::StrFormat("palette_samples must be >= 1, got %d", palette_samples));
+  }
+  // The palette from frames spread over the clip (frame 0 among them).
+  std::vector<cv::Mat> samples;
+  const int n = std::min(palette_samples, num_frames);
+  for (int k = 0; k < n; ++k) {
+    const int i = n == 1 ? 0 : static_cast<int>(static_cast<long long>(k) * (num_frames - 1) / (n - 1));
+    absl::StatusOr<cv::Mat> frame = ToBgr(frame_source(i), i);
+    if (!frame.ok()) return frame.status();
+    samples.push_back(frame->clone());
+  }
+  const Palette palette = Palette::MedianCut(samples);
+  absl::StatusOr<Mp4Result> result = EncodeWith(VideoContainer::kGif, num_frames, frame_source, samples[0], fps,
+                                                progress, VideoEncodeOptions{}, &palette);
+  if (!result.ok()) return result.status();
+  return std::move(result->bytes);
+}
+
+absl::StatusOr<std::string> EncodeMp4(int num_frames, const FrameSource& frame_source, double fps,
+                                      const ProgressCallback& progress, const VideoEncodeOptions& options) {
   absl::StatusOr<Mp4Result> r =
-      EncodeMp4Video(num_frames, frame_source, fps, progress);
+      EncodeMp4Video(num_frames, frame_source, fps, progress, options);
   if (!r.ok()) return r.status();
   return std::move(r->bytes);
 }

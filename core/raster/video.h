@@ -1,15 +1,15 @@
-// Encoding rendered frames: a single PNG, an MP4 video, a PNG sequence.
+// Encoding rendered frames: a single PNG, an MP4 video, a GIF, a PNG sequence.
 //
 // Frames come from a callback (`frame_source(i)` for i = 0..num_frames-1), so
 // a long clip is never held in memory as a whole. Every frame must be
 // CV_8UC3 (BGR); CV_8UC1 and CV_8UC4 are converted. All frames must have the
 // size of frame 0.
 //
-// MP4: OpenCV's VideoWriter can only write to a file, so EncodeMp4 writes to
-// a unique file in a fresh directory under the system temp dir and returns
-// its bytes; the directory is removed on every path out. The codec is H.264
-// ('avc1', what browsers play) when the OpenCV/FFmpeg build has an encoder
-// for it, otherwise MPEG-4 Part 2 ('mp4v').
+// MP4 and GIF go through FFmpeg's libraries (av_encoder.h), muxed in memory.
+// MP4: H.264 ('avc1', what browsers play; x264 preset `veryfast` by default)
+// when the FFmpeg build has libx264, otherwise MPEG-4 Part 2 ('mp4v'). GIF:
+// looping, one median-cut palette for the whole clip from frames spread over
+// it (those frames are asked for twice).
 //
 // Thread-safety: the functions share no state and may run concurrently; the
 // callbacks are called from the calling thread only, in frame order.
@@ -22,6 +22,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/raster/av_encoder.h"
 
 namespace toonstyle::raster {
 
@@ -49,16 +50,19 @@ struct Mp4Result {
 
 // Encodes frames 0..num_frames-1 at `fps` into an MP4 (see header comment).
 // Width and height must be even. `progress` may be null.
-absl::StatusOr<Mp4Result> EncodeMp4Video(int num_frames,
-                                         const FrameSource& frame_source,
-                                         double fps,
-                                         const ProgressCallback& progress);
+absl::StatusOr<Mp4Result> EncodeMp4Video(int num_frames, const FrameSource& frame_source, double fps,
+                                         const ProgressCallback& progress,
+                                         const VideoEncodeOptions& options = {});
 
 // EncodeMp4Video returning only the bytes.
-absl::StatusOr<std::string> EncodeMp4(int num_frames,
-                                      const FrameSource& frame_source,
-                                      double fps,
-                                      const ProgressCallback& progress = {});
+absl::StatusOr<std::string> EncodeMp4(int num_frames, const FrameSource& frame_source, double fps,
+                                      const ProgressCallback& progress = {},
+                                      const VideoEncodeOptions& options = {});
+
+// Encodes frames 0..num_frames-1 at `fps` into a looping GIF; the palette
+// comes from `palette_samples` frames spread over the clip. Any size.
+absl::StatusOr<std::string> EncodeGif(int num_frames, const FrameSource& frame_source, double fps,
+                                      const ProgressCallback& progress = {}, int palette_samples = 8);
 
 // Writes frames as <folder>/frame_00000.png, frame_00001.png, ... (the folder
 // is created if needed; existing files of the same names are overwritten).

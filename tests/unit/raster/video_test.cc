@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -185,6 +186,102 @@ TEST(PngSequence, WritesNumberedFilesThatDecodeToTheFrames) {
                 return i == 1 ? cv::Mat() : MovingSquare(i);
               }).status().message(),
               HasSubstr("frame 1"));
+}
+
+TEST(Mp4, DecodedFramesMatchTheSourceAndPresetsChangeTheEncoder) {
+  ScratchDir dir;
+  std::vector<size_t> sizes;
+  std::string codec;
+  for (const char* preset : {"ultrafast", "veryfast"}) {
+    VideoEncodeOptions options;
+    options.preset = preset;
+    auto result = EncodeMp4Video(12, [](int i) { return MovingSquare(i); }, 24.0, {}, options);
+    ASSERT_TRUE(result.ok()) << result.status();
+    sizes.push_back(result->bytes.size());
+    codec = result->codec;
+    const fs::path file = dir.path / (std::string(preset) + ".mp4");
+    WriteBytes(file, result->bytes);
+    cv::VideoCapture cap(file.string(), cv::CAP_FFMPEG);
+    ASSERT_TRUE(cap.isOpened());
+    cv::Mat frame;
+    for (int i = 0; i < 12; ++i) {
+      ASSERT_TRUE(cap.read(frame)) << preset << " frame " << i;
+      cv::Mat diff;
+      cv::absdiff(frame, MovingSquare(i), diff);
+      // Lossy, but the picture is the one given (colour conversion + CRF 23).
+      EXPECT_LT(cv::mean(diff)[0] + cv::mean(diff)[1] + cv::mean(diff)[2], 3 * 6.0) << preset << " frame " << i;
+    }
+  }
+  if (codec == "avc1") EXPECT_NE(sizes[0], sizes[1]) << "presets must reach x264";
+}
+
+TEST(Mp4, BadEncoderOptionsAreRefusedByName) {
+  VideoEncodeOptions options;
+  options.preset = "turbo";
+  EXPECT_THAT(EncodeMp4(2, [](int i) { return MovingSquare(i); }, 30, {}, options).status().message(),
+              HasSubstr("preset"));
+  options = {};
+  options.crf = 60;
+  EXPECT_THAT(EncodeMp4(2, [](int i) { return MovingSquare(i); }, 30, {}, options).status().message(),
+              HasSubstr("crf"));
+}
+
+TEST(Gif, FramesReadBackWithTheirColours) {
+  ScratchDir dir;
+  int calls = 0;
+  auto gif = EncodeGif(10, [&](int i) { ++calls; return MovingSquare(i, 97, 63); }, 10.0);  // odd sizes are fine
+  ASSERT_TRUE(gif.ok()) << gif.status();
+  ASSERT_GE(gif->size(), 6u);
+  EXPECT_EQ(gif->substr(0, 6), "GIF89a");
+  EXPECT_GE(calls, 10);
+  const fs::path file = dir.path / "out.gif";
+  WriteBytes(file, *gif);
+  cv::VideoCapture cap(file.string(), cv::CAP_FFMPEG);
+  ASSERT_TRUE(cap.isOpened());
+  cv::Mat frame;
+  int frames = 0;
+  while (cap.read(frame)) {
+    ASSERT_EQ(frame.cols, 97);
+    ASSERT_EQ(frame.rows, 63);
+    cv::Mat diff;
+    cv::absdiff(frame, MovingSquare(frames, 97, 63), diff);
+    double worst = 0;
+    cv::minMaxLoc(diff.reshape(1), nullptr, &worst);
+    EXPECT_LE(worst, 8) << "frame " << frames;  // two colours: exact up to 5-bit cells
+    ++frames;
+  }
+  EXPECT_EQ(frames, 10);
+}
+
+TEST(Gif, BadArgumentsAreErrors) {
+  EXPECT_THAT(EncodeGif(0, [](int i) { return MovingSquare(i); }, 10).status().message(), HasSubstr("num_frames"));
+  EXPECT_THAT(EncodeGif(2, [](int i) { return MovingSquare(i); }, 0).status().message(), HasSubstr("fps"));
+  EXPECT_THAT(EncodeGif(3, [](int i) { return i == 1 ? cv::Mat() : MovingSquare(i); }, 10).status().message(),
+              HasSubstr("frame 1"));
+}
+
+TEST(Palette, FewColoursAreKeptAndManyAreApproximated) {
+  cv::Mat few(20, 20, CV_8UC3, cv::Scalar(10, 200, 30));
+  cv::rectangle(few, cv::Rect(0, 0, 10, 10), cv::Scalar(250, 250, 250), cv::FILLED);
+  const Palette p = Palette::MedianCut({few});
+  EXPECT_EQ(p.colors().size(), 2u);
+  const cv::Mat index = p.Index(few);
+  EXPECT_NE(index.at<uint8_t>(0, 0), index.at<uint8_t>(19, 19));
+
+  cv::Mat ramp(64, 256, CV_8UC3);
+  for (int y = 0; y < ramp.rows; ++y)
+    for (int x = 0; x < ramp.cols; ++x) ramp.at<cv::Vec3b>(y, x) = cv::Vec3b(x, (x * 7 + y * 3) % 256, y * 4);
+  const Palette q = Palette::MedianCut({ramp}, 64);
+  EXPECT_EQ(q.colors().size(), 64u);
+  const cv::Mat qi = q.Index(ramp);
+  double err = 0;
+  for (int y = 0; y < ramp.rows; ++y)
+    for (int x = 0; x < ramp.cols; ++x) {
+      const uint32_t c = q.colors()[qi.at<uint8_t>(y, x)];
+      const cv::Vec3b v = ramp.at<cv::Vec3b>(y, x);
+      err += std::abs(int(c & 255) - v[0]) + std::abs(int((c >> 8) & 255) - v[1]) + std::abs(int(c >> 16) - v[2]);
+    }
+  EXPECT_LT(err / (ramp.rows * ramp.cols * 3), 20.0);  // 64 colours for 16k: coarse but near
 }
 
 }  // namespace
