@@ -2,6 +2,7 @@
 #include "core/deform/deformer.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <numeric>
 
@@ -79,9 +80,18 @@ absl::StatusOr<CharacterDeformer> CharacterDeformer::Create(const Character& cha
     }
     d.anchor_follow_.push_back(best);
   }
-  Eigen::MatrixXd handles(kNumJoints + static_cast<Eigen::Index>(anchors.size()), 2);
+  if (options.subkeys.enabled) {
+    absl::StatusOr<SubkeyRig> rig = MakeSubkeyRig(character, d.mesh_.V, options.subkeys);
+    if (!rig.ok()) return absl::Status(rig.status().code(), absl::StrCat(character.name, ": ", rig.status().message()));
+    d.subkeys_ = *std::move(rig);
+  } else {
+    d.subkeys_.rest_keypoints = character.rest;
+  }
+  const Eigen::Index na = static_cast<Eigen::Index>(anchors.size()), ns = d.num_subkeys();
+  Eigen::MatrixXd handles(kNumJoints + na + ns, 2);
   handles.topRows(kNumJoints) = character.rest;
-  if (!anchors.empty()) handles.bottomRows(static_cast<Eigen::Index>(anchors.size())) = d.anchor_rest_;
+  if (na > 0) handles.middleRows(kNumJoints, na) = d.anchor_rest_;
+  if (ns > 0) handles.bottomRows(ns) = d.subkeys_.RestPositions();
   if (absl::Status s = ArapPrecompute(d.mesh_.V, d.mesh_.F, handles, options.arap, &d.arap_); !s.ok())
     return absl::Status(s.code(), absl::StrCat(character.name, ": ", s.message()));
   return d;
@@ -89,16 +99,65 @@ absl::StatusOr<CharacterDeformer> CharacterDeformer::Create(const Character& cha
 
 absl::Status CharacterDeformer::Deform(const Eigen::MatrixXd& keypoints, Eigen::MatrixXd* vertices,
                                        ArapSolveInfo* info) const {
+  return Deform(keypoints, subkeys_.omega, vertices, info);
+}
+
+absl::Status CharacterDeformer::Deform(const Eigen::MatrixXd& keypoints, const LimbOmegas& omega,
+                                       Eigen::MatrixXd* vertices, ArapSolveInfo* info) const {
   if (keypoints.rows() != kNumJoints || keypoints.cols() != 2)
     return absl::InvalidArgumentError(
         absl::StrCat("key points must be 17 by 2, got ", keypoints.rows(), " by ", keypoints.cols()));
-  Eigen::MatrixXd targets(kNumJoints + anchor_rest_.rows(), 2);
+  Eigen::MatrixXd subkey_targets(0, 2);
+  if (num_subkeys() > 0) {
+    if (absl::Status s = SubkeyTargets(subkeys_, keypoints, omega, &subkey_targets); !s.ok()) return s;
+  }
+  return DeformWithSubkeys(keypoints, subkey_targets, vertices, info);
+}
+
+absl::Status CharacterDeformer::DeformWithSubkeys(const Eigen::MatrixXd& keypoints,
+                                                  const Eigen::MatrixXd& subkey_targets, Eigen::MatrixXd* vertices,
+                                                  ArapSolveInfo* info) const {
+  if (keypoints.rows() != kNumJoints || keypoints.cols() != 2)
+    return absl::InvalidArgumentError(
+        absl::StrCat("key points must be 17 by 2, got ", keypoints.rows(), " by ", keypoints.cols()));
+  const Eigen::Index na = anchor_rest_.rows(), ns = num_subkeys();
+  if (subkey_targets.rows() != ns || (ns > 0 && subkey_targets.cols() != 2))
+    return absl::InvalidArgumentError(absl::StrCat("subkey targets must be ", ns, " by 2, got ",
+                                                   subkey_targets.rows(), " by ", subkey_targets.cols()));
+  Eigen::MatrixXd targets(kNumJoints + na + ns, 2);
   targets.topRows(kNumJoints) = keypoints;
-  for (Eigen::Index a = 0; a < anchor_rest_.rows(); ++a) {
+  for (Eigen::Index a = 0; a < na; ++a) {
     const int j = anchor_follow_[a];
     targets.row(kNumJoints + a) = anchor_rest_.row(a) + keypoints.row(j) - character_.rest.row(j);
   }
+  if (ns > 0) targets.bottomRows(ns) = subkey_targets;
   return ArapSolve(arap_, targets, vertices, info);
+}
+
+Eigen::VectorXd LimbWidthChange(const CharacterDeformer& deformer, const Eigen::MatrixXd& keypoints,
+                                const LimbOmegas& omega, const Eigen::MatrixXd& vertices, const Eigen::VectorXd& t) {
+  Eigen::VectorXd out = Eigen::VectorXd::Constant(kNumLimbs, std::numeric_limits<double>::quiet_NaN());
+  const Mesh& m = deformer.mesh();
+  const Eigen::MatrixXd& rest = deformer.character().rest;
+  for (int l = 0; l < kNumLimbs; ++l) {
+    const QuadBezier rs = LimbSpine(rest, l, deformer.subkeys().omega[l]);
+    const QuadBezier ds = LimbSpine(keypoints, l, omega[l]);
+    // A section looks as far as the bone is long: limbs are narrower than that.
+    const double reach_rest = (rs.p2 - rs.p0).norm(), reach = (ds.p2 - ds.p0).norm();
+    const int part = static_cast<int>(kLimbParts[l]);
+    const Eigen::VectorXd wr = MeshWidthProfile(m.V, m.F, deformer.parts(), part, rs, t, reach_rest);
+    const Eigen::VectorXd wd = MeshWidthProfile(vertices, m.F, deformer.parts(), part, ds, t, reach);
+    double sum = 0;
+    int n = 0;
+    for (Eigen::Index i = 0; i < t.size(); ++i) {
+      if (std::isfinite(wr(i)) && std::isfinite(wd(i)) && wr(i) > 0 && wd(i) > 0) {
+        sum += std::abs(std::log(wd(i) / wr(i)));
+        ++n;
+      }
+    }
+    if (n > 0) out(l) = sum / n;
+  }
+  return out;
 }
 
 std::vector<int> CharacterDeformer::DrawOrder(const std::array<int, kNumBodyParts>& rank) const {
