@@ -1,4 +1,5 @@
-# toonstyle::store: .npy files, the versioned model repository and the
+# toonstyle::store: .npy files, the versioned model repository, stored
+# characters (images + rest pose; validated by the renderer) and the
 # dataset store (SQLite now; DatasetStore is the seam for PostgreSQL later).
 find_package(OpenSSL REQUIRED)  # SHA-256 of every stored .npy file
 
@@ -9,6 +10,7 @@ toonstyle_add_library(store
     blob.cc
     npy.cc
     model_repository.cc
+    character_store.cc
     dataset_store.cc
     sqlite_util.cc
     sqlite_dataset_store.cc

@@ -3,8 +3,10 @@ toonstyle_add_test(toonstyle_store_test
     test_util.cc
     npy_test.cc
     model_repository_test.cc
+    character_store_test.cc
     dataset_store_test.cc
   DEPS
     toonstyle::store
+    toonstyle::test_support
     SQLite::SQLite3
     Threads::Threads)
