@@ -4,3 +4,7 @@ toonstyle_add_test(toonstyle_deform_test
 toonstyle_add_test(toonstyle_deform_character_test
   SOURCES character_test.cc
   DEPS toonstyle::deform toonstyle::io toonstyle::sample)
+# Per-frame depth order of the parts (source depth, user ranges).
+toonstyle_add_test(toonstyle_deform_depth_test
+  SOURCES depth_order_test.cc
+  DEPS toonstyle::deform)
