@@ -123,7 +123,8 @@ absl::StatusOr<raster::SkeletonRenderOptions> RenderOptionsFromRequest(
 
 absl::Status RunRender(const v1::RenderRequest& request,
                        const RenderLimits& limits, const ChunkSink& sink,
-                       const CancelledPredicate& cancelled) {
+                       const CancelledPredicate& cancelled,
+                       const CharacterResolver& resolve_character) {
   if (!v1::OutputFormat_IsValid(request.format())) {
     return absl::InvalidArgumentError(
         absl::StrCat("format: unknown output format ", request.format()));
@@ -151,10 +152,19 @@ absl::Status RunRender(const v1::RenderRequest& request,
   std::vector<std::string> titles(request.titles().begin(),
                                   request.titles().end());
   absl::StatusOr<raster::PanelComposer> composer = absl::UnknownError("");
-  if (!request.character().texture_png().empty()) {
-    // The drawn character does every panel's motion (issue 8).
+  if (!request.character_name().empty() && request.has_character()) {
+    return absl::InvalidArgumentError(
+        "character and character_name are both set: send the character or its stored name");
+  }
+  if (!request.character_name().empty() && !resolve_character) {
+    return absl::FailedPreconditionError("character_name: this renderer has no character store");
+  }
+  if (!request.character_name().empty() || !request.character().texture_png().empty()) {
+    // The drawn character does every panel's motion (issue 8): sent, or
+    // stored and resolved (cached) by name.
     absl::StatusOr<std::shared_ptr<const deform::CharacterDeformer>> deformer =
-        CharacterFromRequest(request.character());
+        request.character_name().empty() ? CharacterFromRequest(request.character())
+                                         : resolve_character(request.character_name());
     if (!deformer.ok()) return deformer.status();
     composer = raster::PanelComposer::Characters(*deformer, sequences,
                                                  CharacterOptions(*options), titles);

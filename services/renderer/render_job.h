@@ -62,11 +62,20 @@ absl::StatusOr<std::shared_ptr<const deform::CharacterDeformer>> CharacterFromRe
 // background, video).
 raster::CharacterRenderOptions CharacterOptions(const raster::SkeletonRenderOptions& options);
 
+// A stored character by name, built (CharacterLibrary::Resolve); NotFound
+// for an unknown name.
+using CharacterResolver =
+    std::function<absl::StatusOr<std::shared_ptr<const deform::CharacterDeformer>>(
+        const std::string& name)>;
+
 // Runs the whole request; OK once every chunk went out. With a character
-// (texture_png set) every panel is the drawn character doing its sequence;
-// otherwise skeletons.
+// (texture_png set) or a character_name (looked up with
+// `resolve_character`; FailedPrecondition when it is null) every panel is
+// the drawn character doing its sequence; otherwise skeletons. Both
+// character and character_name set is InvalidArgument.
 absl::Status RunRender(const v1::RenderRequest& request,
                        const RenderLimits& limits, const ChunkSink& sink,
-                       const CancelledPredicate& cancelled);
+                       const CancelledPredicate& cancelled,
+                       const CharacterResolver& resolve_character = nullptr);
 
 }  // namespace toonstyle::service
