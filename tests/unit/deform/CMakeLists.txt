@@ -8,3 +8,6 @@ toonstyle_add_test(toonstyle_deform_character_test
 toonstyle_add_test(toonstyle_deform_depth_test
   SOURCES depth_order_test.cc
   DEPS toonstyle::deform)
+toonstyle_add_test(toonstyle_deform_limb_test
+  SOURCES limb_model_test.cc subkeys_test.cc
+  DEPS toonstyle::deform toonstyle::io)
