@@ -10,6 +10,7 @@ add_executable(toonstyle
   cmd_train.cc
   cmd_models.cc
   cmd_render.cc
+  cmd_character.cc
   cmd_demo.cc)
 target_link_libraries(toonstyle PRIVATE
   toonstyle::proto toonstyle::skeleton toonstyle::sample

@@ -236,4 +236,40 @@ absl::Status RendererClient::Render(
   return CallStatus(status, "renderer", address_);
 }
 
+template <typename Response, typename Request, typename Method>
+absl::StatusOr<Response> RendererClient::Unary(Method method, const Request& request) {
+  grpc::ClientContext context;
+  SetDeadline(&context, timeout_s_);
+  Response response;
+  auto st = CallStatus((stub_.get()->*method)(&context, request, &response), "renderer",
+                       address_);
+  if (!st.ok()) return st;
+  return response;
+}
+
+absl::StatusOr<v1::CharacterInfo> RendererClient::PutCharacter(const v1::Character& character,
+                                                               bool replace) {
+  v1::PutCharacterRequest r;
+  *r.mutable_character() = character;
+  r.set_replace(replace);
+  return Unary<v1::CharacterInfo>(&v1::Renderer::Stub::PutCharacter, r);
+}
+
+absl::StatusOr<v1::Character> RendererClient::GetCharacter(const std::string& name) {
+  v1::GetCharacterRequest r;
+  r.set_name(name);
+  return Unary<v1::Character>(&v1::Renderer::Stub::GetCharacter, r);
+}
+
+absl::StatusOr<v1::ListCharactersResponse> RendererClient::ListCharacters() {
+  return Unary<v1::ListCharactersResponse>(&v1::Renderer::Stub::ListCharacters,
+                                           v1::ListCharactersRequest());
+}
+
+absl::Status RendererClient::DeleteCharacter(const std::string& name) {
+  v1::DeleteCharacterRequest r;
+  r.set_name(name);
+  return Unary<v1::DeleteCharacterResponse>(&v1::Renderer::Stub::DeleteCharacter, r).status();
+}
+
 }  // namespace toonstyle::cli

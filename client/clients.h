@@ -97,8 +97,16 @@ class RendererClient {
   // Calls `on_chunk` for every chunk; returning false stops the call.
   absl::Status Render(const v1::RenderRequest& request,
                       const std::function<bool(const v1::RenderChunk&)>& on_chunk);
+  // Stored characters (`toonstyle character ...`).
+  absl::StatusOr<v1::CharacterInfo> PutCharacter(const v1::Character& character, bool replace);
+  absl::StatusOr<v1::Character> GetCharacter(const std::string& name);
+  absl::StatusOr<v1::ListCharactersResponse> ListCharacters();
+  absl::Status DeleteCharacter(const std::string& name);
 
  private:
+  template <typename Response, typename Request, typename Method>
+  absl::StatusOr<Response> Unary(Method method, const Request& request);
+
   std::string address_;
   double timeout_s_;
   std::unique_ptr<v1::Renderer::Stub> stub_;

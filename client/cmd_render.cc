@@ -26,6 +26,9 @@ constexpr char kRenderUsage[] =
     "                        (texture.png, mask.png, char_cfg.yaml)\n"
     "  --character-name N    the character's name (with --character), or a\n"
     "                        label on the first skeleton panel\n"
+    "  --character_name N    draw the character stored in the renderer as N\n"
+    "                        (`toonstyle character put N DIR`) instead of\n"
+    "                        sending one; not with --character\n"
     "  --fps F               frame rate (default: the first sequence's)\n";
 
 }  // namespace
@@ -102,7 +105,7 @@ absl::StatusOr<RenderSummary> RenderToPath(RendererClient& renderer,
 int RunRender(const Endpoints& ep, const ArgList& raw) {
   ArgSpec spec;
   spec.value_flags = {"out", "format", "width", "height", "title",
-                      "character", "character-name", "fps"};
+                      "character", "character-name", "character_name", "fps"};
   int code = 0;
   auto args = ParseOrExit("render", raw, spec, kRenderUsage, &code);
   if (!args) return code;
@@ -141,6 +144,15 @@ int RunRender(const Endpoints& ep, const ArgList& raw) {
   }
   for (const auto& t : args->GetAll("title")) request.add_titles(t);
   if (auto n = args->Get("character-name")) request.mutable_character()->set_name(*n);
+  if (auto stored = args->Get("character_name")) {
+    if (args->Get("character") || args->Get("character-name")) {
+      return UsageError("render", absl::InvalidArgumentError(
+                                      "--character_name (a stored character) cannot be combined "
+                                      "with --character or --character-name"),
+                        kRenderUsage);
+    }
+    request.set_character_name(*stored);
+  }
   if (auto dir = args->Get("character")) {
     auto st = LoadCharacterFolder(*dir, request.mutable_character());
     if (!st.ok()) return Fail("render", st);

@@ -28,6 +28,7 @@ int RunModels(const Endpoints& ep, const ArgList& args);
 int RunTranslate(const Endpoints& ep, const ArgList& args);
 int RunEncode(const Endpoints& ep, const ArgList& args);
 int RunRender(const Endpoints& ep, const ArgList& args);
+int RunCharacter(const Endpoints& ep, const ArgList& args);
 int RunDemo(const Endpoints& ep, const ArgList& args);
 
 // --- Helpers shared by the commands (common.cc). ---

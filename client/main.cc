@@ -28,6 +28,7 @@ constexpr char kUsage[] =
     "  translate                    re-style a clip into another character\n"
     "  encode                       a clip's NNSF codes as CSV\n"
     "  render FILE... -o OUT        skeleton video / PNG frames, side by side\n"
+    "  character put|list|show|delete  characters stored in the renderer\n"
     "  demo [--out DIR]             the whole pipeline on the sample library\n"
     "service addresses: env TOONSTYLE_EXTRACTOR, TOONSTYLE_MODEL,\n"
     "TOONSTYLE_RENDERER; defaults 127.0.0.1:50051, :50052, :50053.\n";
@@ -94,6 +95,7 @@ int main(int argc, char** argv) {
                    {"train", RunTrain},         {"jobs", RunJobs},
                    {"models", RunModels},       {"translate", RunTranslate},
                    {"encode", RunEncode},       {"render", RunRender},
+                   {"character", RunCharacter},
                    {"demo", RunDemo}};
   auto it = kCommands.find(command);
   if (it == kCommands.end()) {
