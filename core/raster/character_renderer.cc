@@ -1,6 +1,8 @@
 // CharacterRenderer (character_renderer.h).
 #include "core/raster/character_renderer.h"
 
+#include <map>
+
 #include <algorithm>
 #include <chrono>
 
@@ -67,7 +69,8 @@ double CharacterRenderer::FitScale(const deform::CharacterDeformer& d, const Eig
 
 absl::StatusOr<CharacterRenderer> CharacterRenderer::Create(std::shared_ptr<const deform::CharacterDeformer> deformer,
                                                             Eigen::MatrixXd keypoints,
-                                                            const CharacterRenderOptions& options) {
+                                                            const CharacterRenderOptions& options,
+                                                            const std::vector<deform::PartRanks>& depth_ranks) {
   if (deformer == nullptr) return absl::InvalidArgumentError("no character");
   std::string error;
   if (!options.IsValid(&error)) return absl::InvalidArgumentError(error);
@@ -84,7 +87,19 @@ absl::StatusOr<CharacterRenderer> CharacterRenderer::Create(std::shared_ptr<cons
       !s.ok())
     return s;
   r.raster_ = std::move(raster);
-  r.order_ = deformer->DrawOrder(deform::RestDepthOrder());
+  if (!depth_ranks.empty() && static_cast<Eigen::Index>(depth_ranks.size()) != keypoints.rows())
+    return absl::InvalidArgumentError(absl::StrCat("depth ranks for ", depth_ranks.size(), " frames, the clip has ",
+                                                   keypoints.rows()));
+  {
+    std::map<deform::PartRanks, int> seen;
+    r.frame_order_.assign(static_cast<size_t>(keypoints.rows()), 0);
+    for (Eigen::Index f = 0; f < keypoints.rows(); ++f) {
+      const deform::PartRanks& ranks = depth_ranks.empty() ? deform::RestDepthOrder() : depth_ranks[f];
+      auto [it, fresh] = seen.emplace(ranks, static_cast<int>(r.orders_.size()));
+      if (fresh) r.orders_.push_back(deformer->DrawOrder(ranks));
+      r.frame_order_[f] = it->second;
+    }
+  }
   r.scale_ = options.shared_scale > 0 ? options.shared_scale : FitScale(*deformer, keypoints, options);
   const Eigen::Vector4d b = ClipBounds(*deformer, keypoints);
   const Eigen::RowVector2d centre(0.5 * (b(0) + b(2)), 0.5 * (b(1) + b(3)));
@@ -121,7 +136,7 @@ absl::StatusOr<cv::Mat> CharacterRenderer::RenderFrame(int f, FrameTimings* timi
   if (!canvas.ok()) return canvas.status();
   MeshRasterOptions ro;
   ro.num_threads = options_.num_threads;
-  if (absl::Status s = RasterizeMesh(*raster_, *v, order_, ro, &*canvas); !s.ok()) return s;
+  if (absl::Status s = RasterizeMesh(*raster_, *v, orders_[frame_order_[f]], ro, &*canvas); !s.ok()) return s;
   t.raster_ms = Ms(t0);
   t0 = std::chrono::steady_clock::now();
   CompositeOptions co;

@@ -18,12 +18,14 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
 #include "absl/status/statusor.h"
 #include "core/deform/deformer.h"
+#include "core/deform/depth_order.h"
 #include "core/raster/mesh_rasterizer.h"
 
 namespace toonstyle::raster {
@@ -52,8 +54,11 @@ struct FrameTimings {
 class CharacterRenderer {
  public:
   // keypoints: #frames by 34 in the drawing's pixels (deform::RetargetToCharacter).
+  // depth_ranks: the parts' depth order per frame (deform/depth_order.h), one
+  // entry per frame, or empty for the rest order throughout.
   static absl::StatusOr<CharacterRenderer> Create(std::shared_ptr<const deform::CharacterDeformer> deformer,
-                                                  Eigen::MatrixXd keypoints, const CharacterRenderOptions& options);
+                                                  Eigen::MatrixXd keypoints, const CharacterRenderOptions& options,
+                                                  const std::vector<deform::PartRanks>& depth_ranks = {});
 
   // The scale a clip fits at (output px per drawing px), for shared_scale.
   static double FitScale(const deform::CharacterDeformer& deformer, const Eigen::MatrixXd& keypoints,
@@ -73,7 +78,10 @@ class CharacterRenderer {
   Eigen::MatrixXd keypoints_;
   CharacterRenderOptions options_;
   std::shared_ptr<const MeshRasterPrecomputation> raster_;
-  std::vector<int> order_;
+  // Triangle draw orders, one per distinct depth order of the clip, and the
+  // one each frame uses.
+  std::vector<std::vector<int>> orders_;
+  std::vector<int> frame_order_;
   cv::Mat background_;  // scaled to the frame, or empty
   double scale_ = 1;
   Eigen::RowVector2d offset_ = Eigen::RowVector2d::Zero();  // output = drawing * scale + offset

@@ -43,10 +43,10 @@ void DrawPanelTitle(const std::string& title, cv::Mat* panel) {
   }
   const int band = size.height + baseline + 10;
   cv::Mat roi = (*panel)(cv::Rect(0, 0, panel->cols, std::min(band, panel->rows)));
-  cv::Mat white(roi.size(), roi.type(), cv::Scalar(245, 245, 245));
+  cv::Mat white(roi.size(), roi.type(), cv::Scalar(245, 245, 245, 255));  // opaque band on BGRA too
   cv::addWeighted(roi, 0.3, white, 0.7, 0.0, roi);
   const cv::Point origin((panel->cols - size.width) / 2, size.height + 5);
-  cv::putText(*panel, title, origin, font, scale, cv::Scalar(20, 20, 20), thickness, cv::LINE_AA);
+  cv::putText(*panel, title, origin, font, scale, cv::Scalar(20, 20, 20, 255), thickness, cv::LINE_AA);
 }
 
 cv::Mat ConcatPanels(const std::vector<cv::Mat>& panels) {
@@ -116,7 +116,8 @@ absl::StatusOr<PanelComposer> PanelComposer::Skeletons(const std::vector<Skeleto
 absl::StatusOr<PanelComposer> PanelComposer::Characters(std::shared_ptr<const deform::CharacterDeformer> deformer,
                                                         const std::vector<SkeletonSequence>& sequences,
                                                         const CharacterRenderOptions& options,
-                                                        const std::vector<std::string>& titles) {
+                                                        const std::vector<std::string>& titles,
+                                                        const std::vector<std::vector<deform::PartRanks>>& depth_ranks) {
   if (deformer == nullptr) return absl::InvalidArgumentError("no character");
   if (sequences.empty()) return absl::InvalidArgumentError("nothing to render: no sequence");
   std::vector<Eigen::MatrixXd> kps;
@@ -134,7 +135,9 @@ absl::StatusOr<PanelComposer> PanelComposer::Characters(std::shared_ptr<const de
   for (size_t i = 0; i < sequences.size(); ++i) {
     CharacterRenderOptions o = options;
     o.shared_scale = scale;
-    absl::StatusOr<CharacterRenderer> r = CharacterRenderer::Create(deformer, std::move(kps[i]), o);
+    const std::vector<deform::PartRanks> none;
+    absl::StatusOr<CharacterRenderer> r =
+        CharacterRenderer::Create(deformer, std::move(kps[i]), o, i < depth_ranks.size() ? depth_ranks[i] : none);
     if (!r.ok()) return absl::Status(r.status().code(), absl::StrCat(PanelName(i), ": ", r.status().message()));
     panels.push_back(std::make_unique<RendererPanel<CharacterRenderer>>(*std::move(r)));
   }
@@ -147,10 +150,9 @@ absl::StatusOr<cv::Mat> PanelComposer::ComposeFrame(int f) const {
   for (size_t i = 0; i < panels_.size(); ++i) {
     absl::StatusOr<cv::Mat> img = panels_[i]->Frame(HeldFrame(f, panels_[i]->num_frames()));
     if (!img.ok()) return absl::Status(img.status().code(), absl::StrCat(PanelName(i), ": ", img.status().message()));
-    cv::Mat bgr = *img;
-    if (bgr.channels() == 4) cv::cvtColor(*img, bgr, cv::COLOR_BGRA2BGR);
-    DrawPanelTitle(titles_[i], &bgr);
-    images.push_back(std::move(bgr));
+    cv::Mat panel = *img;  // BGR, or BGRA from a transparent character panel
+    DrawPanelTitle(titles_[i], &panel);
+    images.push_back(std::move(panel));
   }
   return ConcatPanels(images);
 }

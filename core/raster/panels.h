@@ -57,15 +57,20 @@ class PanelComposer {
                                                  const std::vector<std::string>& labels);
 
   // The drawn character doing each sequence (deform::RetargetToCharacter),
-  // all panels at one scale.
+  // all panels at one scale. depth_ranks: per panel, the parts' depth order
+  // per frame of its sequence (deform::FrameDepthRanks), or empty (for all
+  // panels, or for one) for the rest order. With options.transparent the
+  // frames are BGRA.
   static absl::StatusOr<PanelComposer> Characters(std::shared_ptr<const deform::CharacterDeformer> deformer,
                                                   const std::vector<SkeletonSequence>& sequences,
                                                   const CharacterRenderOptions& options,
-                                                  const std::vector<std::string>& titles);
+                                                  const std::vector<std::string>& titles,
+                                                  const std::vector<std::vector<deform::PartRanks>>& depth_ranks = {});
 
   int num_frames() const { return num_frames_; }
   int num_panels() const { return static_cast<int>(panels_.size()); }
-  // Composed frame f: CV_8UC3, (num_panels * width) x height.
+  // Composed frame f: (num_panels * width) x height, CV_8UC3 (CV_8UC4 when
+  // the panels draw with alpha).
   absl::StatusOr<cv::Mat> ComposeFrame(int f) const;
 
  private:

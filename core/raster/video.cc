@@ -132,7 +132,8 @@ absl::StatusOr<Mp4Result> EncodeMp4Video(int num_frames, const FrameSource& fram
 }
 
 absl::StatusOr<std::string> EncodeGif(int num_frames, const FrameSource& frame_source, double fps,
-                                      const ProgressCallback& progress, int palette_samples) {
+                                      const ProgressCallback& progress, int palette_samples,
+                                      const FrameSource& palette_source) {
   if (absl::Status s = ValidateCount(num_frames); !s.ok()) return s;
   if (absl::Status s = ValidateFps(fps); !s.ok()) return s;
   if (!frame_source) return absl::InvalidArgumentError("frame_source is null");
@@ -144,13 +145,15 @@ absl::StatusOr<std::string> EncodeGif(int num_frames, const FrameSource& frame_s
   const int n = std::min(palette_samples, num_frames);
   for (int k = 0; k < n; ++k) {
     const int i = n == 1 ? 0 : static_cast<int>(static_cast<long long>(k) * (num_frames - 1) / (n - 1));
-    absl::StatusOr<cv::Mat> frame = ToBgr(frame_source(i), i);
+    absl::StatusOr<cv::Mat> frame = ToBgr(palette_source ? palette_source(i) : frame_source(i), i);
     if (!frame.ok()) return frame.status();
     samples.push_back(frame->clone());
   }
   const Palette palette = Palette::MedianCut(samples);
-  absl::StatusOr<Mp4Result> result = EncodeWith(VideoContainer::kGif, num_frames, frame_source, samples[0], fps,
-                                                progress, VideoEncodeOptions{}, &palette);
+  absl::StatusOr<cv::Mat> first = ToBgr(frame_source(0), 0);
+  if (!first.ok()) return first.status();
+  absl::StatusOr<Mp4Result> result = EncodeWith(VideoContainer::kGif, num_frames, frame_source, *std::move(first),
+                                                fps, progress, VideoEncodeOptions{}, &palette);
   if (!result.ok()) return result.status();
   return std::move(result->bytes);
 }

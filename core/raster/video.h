@@ -60,9 +60,12 @@ absl::StatusOr<std::string> EncodeMp4(int num_frames, const FrameSource& frame_s
                                       const VideoEncodeOptions& options = {});
 
 // Encodes frames 0..num_frames-1 at `fps` into a looping GIF; the palette
-// comes from `palette_samples` frames spread over the clip. Any size.
+// comes from `palette_samples` frames spread over the clip, asked of
+// `palette_source` when given (e.g. when frame_source must be called in
+// order, as FramePrefetcher::Get), else of frame_source. Any size.
 absl::StatusOr<std::string> EncodeGif(int num_frames, const FrameSource& frame_source, double fps,
-                                      const ProgressCallback& progress = {}, int palette_samples = 8);
+                                      const ProgressCallback& progress = {}, int palette_samples = 8,
+                                      const FrameSource& palette_source = {});
 
 // Writes frames as <folder>/frame_00000.png, frame_00001.png, ... (the folder
 // is created if needed; existing files of the same names are overwritten).
