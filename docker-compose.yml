@@ -1,4 +1,5 @@
-# The three toonstyle services plus the shared model/dataset volume.
+# The three toonstyle services plus the shared data volume (the model
+# service's datasets and models, the renderer's stored characters).
 #   docker compose up                     # services only
 #   docker compose --profile test up --exit-code-from demo   # + end-to-end demo
 # Services use host networking on loopback with fixed ports (see
@@ -27,7 +28,10 @@ services:
       - toonstyle-data:/data
   renderer:
     <<: *service
-    command: ["toonstyle-renderer", "--address=127.0.0.1:${TOONSTYLE_RENDERER_PORT:-50053}"]
+    command: ["toonstyle-renderer", "--address=127.0.0.1:${TOONSTYLE_RENDERER_PORT:-50053}",
+              "--data_dir=/data"]
+    volumes:
+      - toonstyle-data:/data   # stored characters in /data/characters
   demo:
     <<: *service
     profiles: ["test"]
