@@ -37,7 +37,9 @@ constexpr char kCharDir[] = "data/animated_drawings/characters/char2";
 
 std::string ReadAll(const fs::path& path) {
   std::ifstream f(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(f), {});
+  std::string bytes(static_cast<size_t>(fs::file_size(path)), '\0');
+  f.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  return bytes;
 }
 
 void ExpectCode(const grpc::Status& st, grpc::StatusCode code, const std::string& substring) {
