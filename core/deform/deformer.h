@@ -11,7 +11,7 @@
 // piece (a hat, a detached hand) moves rigidly with the body part it belongs
 // to.
 //
-// With options.subkeys.enabled, the handles also include the subkey points
+// With options.subkeys.enabled (the default), the handles also include the subkey points
 // of the 8 limbs (subkeys.h; paper Section 5.2-5.3): handles = 17 key points,
 // then the anchors, then the #S subkeys, factorized once together. Deform
 // places them on the frame's Bezier spines (stateless, so frames may be
@@ -38,7 +38,7 @@ namespace toonstyle::deform {
 struct DeformerOptions {
   MeshOptions mesh;
   ArapOptions arap;
-  SubkeyOptions subkeys;  // off by default (see the README's measurements)
+  SubkeyOptions subkeys;  // on by default (see the README's measurements)
 };
 
 // Body parts drawn back to front when nothing else decides: legs, torso,

@@ -47,8 +47,10 @@
 namespace toonstyle::deform {
 
 struct SubkeyOptions {
-  // Add subkey handles to the deformer (DeformerOptions::subkeys).
-  bool enabled = false;
+  // Add subkey handles to the deformer (DeformerOptions::subkeys). On by
+  // default: toonstyle-deform-eval measured lower mean distortion and limb
+  // width change on every character x motion (core/deform/README.md).
+  bool enabled = true;
   // Subkey points per limb bone, 1..32 (t_i = i / (n + 1)).
   int points_per_bone = 3;
   // A limb's omega from the caller instead of FitLimbOmega.

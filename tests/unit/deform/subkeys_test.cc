@@ -222,13 +222,15 @@ TEST(CharacterDeformer, SubkeysKeepLimbWidthOnTheRealCharacters) {
     ASSERT_TRUE(c.ok()) << c.status();
     absl::StatusOr<Eigen::MatrixXd> kp = RetargetToCharacter(imp->sequence, *c);
     ASSERT_TRUE(kp.ok()) << kp.status();
-    DeformerOptions with;
+    DeformerOptions with, without;
     with.subkeys = On();
-    absl::StatusOr<CharacterDeformer> plain = CharacterDeformer::Create(*c);
+    without.subkeys.enabled = false;
+    absl::StatusOr<CharacterDeformer> plain = CharacterDeformer::Create(*c, without);
     absl::StatusOr<CharacterDeformer> sub = CharacterDeformer::Create(*c, with);
     ASSERT_TRUE(plain.ok()) << plain.status();
     ASSERT_TRUE(sub.ok()) << sub.status();
     ASSERT_GT(sub->num_subkeys(), 0);
+    ASSERT_EQ(plain->num_subkeys(), 0);
     double sum_plain = 0, sum_sub = 0, worst_handle = 0;
     int n = 0;
     for (Eigen::Index f = 0; f < kp->rows(); f += 5) {
