@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <type_traits>
 
 #include <opencv2/core/check.hpp>
 
@@ -33,11 +34,36 @@ void CompositeRows(const cv::Mat& canvas, const CompositeOptions& o, int row0, i
                            static_cast<float>(o.background_color[2]), 255.0f}
                       : F4{0, 0, 0, 0};
   const int bg_channels = o.background.empty() ? 0 : o.background.channels();
+  uint8_t fill_px[4];
+  internal::StoreBytes(fill, fill_px);
   for (int r = row0; r < row1; ++r) {
     const Px* src = canvas.ptr<Px>(r);
     const uint8_t* bg = bg_channels ? o.background.ptr<uint8_t>(r) : nullptr;
     uint8_t* dst = out->ptr<uint8_t>(r);
     for (int c = 0; c < canvas.cols; ++c, src += 4) {
+      if constexpr (std::is_same_v<Px, uint8_t>) {
+        // Fast paths, bit-identical to the general one: nothing drawn over
+        // a plain colour, or an opaque pixel.
+        if (bg_channels == 0 && (src[3] == 0 || src[3] == 255)) {
+          if (bgr) {
+            if (src[3] == 0) {
+              std::memcpy(dst, fill_px, 3);
+            } else {
+              std::memcpy(dst, src, 3);
+            }
+            dst += 3;
+          } else {
+            if (src[3] == 0) {
+              std::memset(dst, 0, 4);
+            } else {
+              std::memcpy(dst, src, 4);
+            }
+            dst += 4;
+          }
+          if (bg != nullptr) bg += bg_channels;
+          continue;
+        }
+      }
       F4 under = fill;
       if (bg_channels == 3) {
         const uint8_t px[4] = {bg[0], bg[1], bg[2], 255};
