@@ -14,6 +14,7 @@
 #include "services/common/convert.h"
 #include "core/deform/character.h"
 #include "core/deform/deformer.h"
+#include "core/deform/depth_order.h"
 #include "core/raster/frame_prefetch.h"
 #include "core/raster/panels.h"
 
@@ -107,7 +108,8 @@ absl::StatusOr<raster::SkeletonRenderOptions> RenderOptionsFromRequest(
           "style.background_png: not a decodable 8-bit PNG/JPEG image");
     }
   }
-  const bool mp4 = request.format() != v1::OUTPUT_FORMAT_PNG_SEQUENCE;
+  const bool mp4 = request.format() == v1::OUTPUT_FORMAT_MP4 ||
+                   request.format() == v1::OUTPUT_FORMAT_UNSPECIFIED;
   if (mp4 && (o.width % 2 != 0 || o.height % 2 != 0)) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "style.width/height must be even for MP4 (H.264), got %d x %d",
@@ -120,6 +122,67 @@ absl::StatusOr<raster::SkeletonRenderOptions> RenderOptionsFromRequest(
   }
   return o;
 }
+
+namespace {
+
+// Per panel, the drawn character's depth order per frame: the panel's
+// sequence depth (SkeletonSequence.depth) and the request's ranges (frame
+// numbers of the composed video; a shorter panel holds its last frame, so
+// its ranges are cut at its end).
+absl::StatusOr<std::vector<std::vector<deform::PartRanks>>> DepthRanksFromRequest(
+    const v1::RenderRequest& request, const std::vector<SkeletonSequence>& sequences) {
+  int longest = 0;
+  for (const auto& s : sequences) longest = std::max(longest, s.num_frames());
+  std::vector<deform::DepthOrderRange> ranges;
+  for (int r = 0; r < request.depth_order_size(); ++r) {
+    const v1::DepthOrderRange& in = request.depth_order(r);
+    deform::DepthOrderRange range;
+    range.first_frame = in.first_frame();
+    range.last_frame = in.last_frame();
+    for (const std::string& name : in.back_to_front()) {
+      absl::StatusOr<deform::BodyPart> part = deform::ParseBodyPart(name);
+      if (!part.ok()) return absl::InvalidArgumentError(absl::StrCat("depth_order[", r, "]: ", part.status().message()));
+      range.back_to_front.push_back(*part);
+    }
+    ranges.push_back(std::move(range));
+  }
+  // Validated once against the whole video.
+  if (absl::Status s = deform::FrameDepthRanks(std::max(1, longest), {}, {}, ranges).status(); !s.ok()) return s;
+  std::vector<std::vector<deform::PartRanks>> out;
+  bool any = !ranges.empty();
+  for (size_t i = 0; i < sequences.size(); ++i) {
+    const v1::SkeletonSequence& proto = i == 0 ? request.sequence() : request.panels(static_cast<int>(i) - 1);
+    any = any || proto.depth_size() > 0;
+  }
+  if (!any) return out;
+  for (size_t i = 0; i < sequences.size(); ++i) {
+    const v1::SkeletonSequence& proto = i == 0 ? request.sequence() : request.panels(static_cast<int>(i) - 1);
+    const std::string field = i == 0 ? std::string("sequence") : absl::StrCat("panels[", i - 1, "]");
+    const int n = sequences[i].num_frames();
+    Eigen::MatrixXd depth;
+    if (proto.depth_size() > 0) {
+      if (proto.depth_size() != n * kNumJoints) {
+        return absl::InvalidArgumentError(absl::StrFormat("%s.depth: expected %d values (%d frames x 17), got %d",
+                                                          field, n * kNumJoints, n, proto.depth_size()));
+      }
+      depth = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+          proto.depth().data(), n, kNumJoints);
+    }
+    std::vector<deform::DepthOrderRange> cut;
+    for (deform::DepthOrderRange r : ranges) {
+      if (r.first_frame >= n) continue;
+      if (r.last_frame < 0 || r.last_frame >= n) r.last_frame = n - 1;
+      cut.push_back(std::move(r));
+    }
+    absl::StatusOr<std::vector<deform::PartRanks>> ranks =
+        deform::FrameDepthRanks(n, sequences[i].points, depth, cut);
+    if (!ranks.ok()) return absl::Status(ranks.status().code(), absl::StrCat(field, ": ", ranks.status().message()));
+    out.push_back(*std::move(ranks));
+  }
+  return out;
+}
+
+}  // namespace
 
 absl::Status RunRender(const v1::RenderRequest& request,
                        const RenderLimits& limits, const ChunkSink& sink,
@@ -137,6 +200,14 @@ absl::Status RunRender(const v1::RenderRequest& request,
   }
   auto options = RenderOptionsFromRequest(request, limits);
   if (!options.ok()) return options.status();
+  if (request.style().transparent()) {
+    if (request.format() != v1::OUTPUT_FORMAT_PNG_SEQUENCE) {
+      return absl::InvalidArgumentError("style.transparent: only PNG_SEQUENCE frames carry alpha (not MP4 or GIF)");
+    }
+    if (request.character_name().empty() && request.character().texture_png().empty()) {
+      return absl::InvalidArgumentError("style.transparent: needs a drawn character (skeletons draw on a background)");
+    }
+  }
 
   std::vector<SkeletonSequence> sequences;
   long long total_panel_frames = 0;
@@ -166,12 +237,18 @@ absl::Status RunRender(const v1::RenderRequest& request,
         request.character_name().empty() ? CharacterFromRequest(request.character())
                                          : resolve_character(request.character_name());
     if (!deformer.ok()) return deformer.status();
-    composer = raster::PanelComposer::Characters(*deformer, sequences,
-                                                 CharacterOptions(*options), titles);
+    auto depth_ranks = DepthRanksFromRequest(request, sequences);
+    if (!depth_ranks.ok()) return depth_ranks.status();
+    raster::CharacterRenderOptions character_options = CharacterOptions(*options);
+    character_options.transparent = request.style().transparent();
+    composer = raster::PanelComposer::Characters(*deformer, sequences, character_options, titles, *depth_ranks);
   } else {
     std::vector<std::string> labels;
     if (!request.character().name().empty()) {
       labels.push_back(request.character().name());
+    }
+    if (request.depth_order_size() > 0) {
+      return absl::InvalidArgumentError("depth_order: only a drawn character has parts to order (no character given)");
     }
     composer = raster::PanelComposer::Skeletons(sequences, *options, titles, labels);
   }
@@ -208,6 +285,8 @@ absl::Status RunRender(const v1::RenderRequest& request,
     return absl::OkStatus();
   }
 
+  const bool gif = request.format() == v1::OUTPUT_FORMAT_GIF;
+  const std::string mime = gif ? "image/gif" : "video/mp4";
   bool sink_gone = false;
   auto progress = [&](int done, int all) {
     if (cancelled && cancelled()) return false;
@@ -217,7 +296,7 @@ absl::Status RunRender(const v1::RenderRequest& request,
     v1::RenderChunk chunk;
     chunk.set_frames_done(done);
     chunk.set_frames_total(all);
-    chunk.set_mime_type("video/mp4");
+    chunk.set_mime_type(mime);
     if (!sink(chunk)) {
       sink_gone = true;
       return false;
@@ -228,18 +307,18 @@ absl::Status RunRender(const v1::RenderRequest& request,
   // drawing overlaps encoding (the frames are independent).
   absl::Status frame_error;
   std::mutex error_mu;
-  raster::FramePrefetcher frames(
-      total,
-      [&](int f) {
-        absl::StatusOr<cv::Mat> frame = composer->ComposeFrame(f);
-        if (frame.ok()) return *std::move(frame);
-        std::lock_guard<std::mutex> lock(error_mu);
-        if (frame_error.ok()) frame_error = frame.status();
-        return cv::Mat();  // the encoder stops at an empty frame
-      },
-      /*workers=*/1, /*depth=*/8);
-  auto mp4 = raster::EncodeMp4(
-      total, [&](int f) { return frames.Get(f); }, fps, progress);
+  auto draw = [&](int f) {
+    absl::StatusOr<cv::Mat> frame = composer->ComposeFrame(f);
+    if (frame.ok()) return *std::move(frame);
+    std::lock_guard<std::mutex> lock(error_mu);
+    if (frame_error.ok()) frame_error = frame.status();
+    return cv::Mat();  // the encoder stops at an empty frame
+  };
+  raster::FramePrefetcher frames(total, draw, /*workers=*/1, /*depth=*/8);
+  auto in_order = [&](int f) { return frames.Get(f); };
+  // GIF: the palette's sample frames are drawn directly (out of order).
+  auto mp4 = gif ? raster::EncodeGif(total, in_order, fps, progress, /*palette_samples=*/8, draw)
+                 : raster::EncodeMp4(total, in_order, fps, progress);
   {
     std::lock_guard<std::mutex> lock(error_mu);
     if (!frame_error.ok()) return frame_error;
@@ -258,7 +337,7 @@ absl::Status RunRender(const v1::RenderRequest& request,
     v1::RenderChunk chunk;
     chunk.set_frames_done(total);
     chunk.set_frames_total(total);
-    chunk.set_mime_type("video/mp4");
+    chunk.set_mime_type(mime);
     chunk.set_data(bytes.substr(off, piece));
     if (!sink(chunk)) return absl::CancelledError("client went away");
   }

@@ -1,10 +1,16 @@
 // One Render call without gRPC: validate the request, draw the panels,
 // encode, and hand RenderChunk messages to a sink.
 //
-// MP4: frames are drawn and encoded one by one; every `progress_every`
-// frames a progress chunk (frames_done / frames_total, no data) goes out,
-// then the file follows in chunks of at most `chunk_bytes`. PNG_SEQUENCE:
-// one chunk per frame carrying that frame's PNG and its index.
+// MP4 and GIF: frames are drawn on a worker a few frames ahead of the
+// encoder (raster::FramePrefetcher); every `progress_every` frames a progress
+// chunk (frames_done / frames_total, no data) goes out, then the file
+// follows in chunks of at most `chunk_bytes` (mime video/mp4 or image/gif).
+// PNG_SEQUENCE: one chunk per frame carrying that frame's PNG and its index
+// (RGBA with style.transparent and a drawn character).
+//
+// Drawn characters: overlapping parts in the depth order of
+// deform/depth_order.h, from each sequence's depth (SkeletonSequence.depth)
+// and the request's depth_order ranges.
 //
 // Limits guard the server: width/height in [16, 4096], at most `max_panels`
 // panels, and frames * panels (the pixels drawn) at most `max_panel_frames`

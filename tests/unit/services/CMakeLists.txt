@@ -4,6 +4,7 @@ toonstyle_add_test(toonstyle_services_test
     server_test.cc
     extractor_test.cc
     renderer_test.cc
+    render_formats_test.cc
     renderer_characters_test.cc
     client_args_test.cc
   DEPS
