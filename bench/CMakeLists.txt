@@ -30,3 +30,11 @@ add_executable(arap_bench arap_bench.cc)
 target_link_libraries(arap_bench PRIVATE toonstyle::deform toonstyle::io absl::flags absl::flags_parse
   toonstyle::warnings)
 target_compile_options(arap_bench PRIVATE -O3)
+
+# render_bench: the AnimatedDrawings example job through RunRender (request to
+# MP4) against the earlier sequential x264-medium design, in one run.
+add_executable(render_bench render_bench.cc)
+target_link_libraries(render_bench PRIVATE toonstyle_renderer_lib toonstyle::io absl::flags absl::flags_parse
+  toonstyle::warnings)
+target_compile_definitions(render_bench PRIVATE
+  TOONSTYLE_DEFAULT_SHARED_DIR="${TOONSTYLE_DEFAULT_SHARED_DIR}")
