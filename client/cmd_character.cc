@@ -1,5 +1,5 @@
 // `toonstyle character put|list|show|delete`: drawn characters stored in the
-// renderer, uploaded once and rendered by name (`render --character_name`).
+// renderer, uploaded once and rendered by name (`render --stored`).
 #include <filesystem>
 #include <iostream>
 
@@ -19,7 +19,7 @@ constexpr char kCharacterUsage[] =
     "       toonstyle character show NAME [-o DIR]\n"
     "       toonstyle character delete NAME\n"
     "Characters stored by the renderer (its --data_dir/characters), rendered\n"
-    "with `toonstyle render ... --character_name NAME`.\n"
+    "with `toonstyle render ... --stored NAME`.\n"
     "  put       uploads an AnimatedDrawings character folder: DIR/texture.png,\n"
     "            DIR/mask.png and DIR/char_cfg.yaml (the rest pose); the\n"
     "            renderer meshes it once and refuses a drawing it cannot pose\n"

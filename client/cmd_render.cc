@@ -2,12 +2,16 @@
 // sequences side by side, through the renderer service.
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
+#include "absl/strings/numbers.h"
 #include "client/commands.h"
 #include "client/render_output.h"
 
@@ -15,10 +19,21 @@ namespace toonstyle::cli {
 namespace {
 
 constexpr char kRenderUsage[] =
-    "usage: toonstyle render FILE.json [MORE.json ...] -o OUT.mp4|OUT_DIR/\n"
+    "usage: toonstyle render FILE [MORE ...] -o OUT.mp4|OUT.gif|OUT_DIR/\n"
     "Draws the first sequence, and each further one as a panel to its right.\n"
-    "  --format mp4|png      default: png if OUT ends with '/' or is a\n"
-    "                        directory, else mp4\n"
+    "FILE: a sequence (.json, .csv) or a motion capture (.bvh, imported\n"
+    "through the extractor with its depth, so a drawn character's parts\n"
+    "overlap in the motion's depth order).\n"
+    "  --format mp4|gif|png  default: png if OUT ends with '/' or is a\n"
+    "                        directory, gif if it ends with .gif, else mp4\n"
+    "  --transparent         png with a drawn character: RGBA frames, no\n"
+    "                        background\n"
+    "  --depth F:L:P1,P2,..  drawn character: over frames F..L (L = end for the\n"
+    "                        last) draw parts P1, P2, ... back to front\n"
+    "                        (torso head l_upper_arm l_forearm r_upper_arm\n"
+    "                        r_forearm l_thigh l_shin r_thigh r_shin);\n"
+    "                        repeatable, a later one wins where they overlap\n"
+    "  --azimuth A --elevation E  camera for .bvh files (degrees, default 0)\n"
     "  --width W --height H  panel size in pixels (default 640 x 640)\n"
     "  --title T             panel title, repeatable (one per file, in order)\n"
     "  --character DIR       draw this character doing every sequence instead of\n"
@@ -26,12 +41,36 @@ constexpr char kRenderUsage[] =
     "                        (texture.png, mask.png, char_cfg.yaml)\n"
     "  --character-name N    the character's name (with --character), or a\n"
     "                        label on the first skeleton panel\n"
-    "  --character_name N    draw the character stored in the renderer as N\n"
+    "  --stored N            draw the character stored in the renderer as N\n"
     "                        (`toonstyle character put N DIR`) instead of\n"
     "                        sending one; not with --character\n"
     "  --fps F               frame rate (default: the first sequence's)\n";
 
 }  // namespace
+
+absl::StatusOr<v1::DepthOrderRange> ParseDepthRange(const std::string& text) {
+  const std::vector<std::string> parts = absl::StrSplit(text, ':');
+  auto bad = [&](const std::string& why) {
+    return absl::InvalidArgumentError(absl::StrCat("--depth '", text, "': ", why,
+                                                   " (expected FIRST:LAST:part,part,... e.g. 0:end:r_forearm,torso)"));
+  };
+  if (parts.size() != 3) return bad("needs three fields separated by ':'");
+  v1::DepthOrderRange range;
+  int first = 0, last = 0;
+  if (!absl::SimpleAtoi(parts[0], &first)) return bad("FIRST is not a frame number");
+  if (parts[1] == "end") {
+    last = -1;
+  } else if (!absl::SimpleAtoi(parts[1], &last)) {
+    return bad("LAST is not a frame number or 'end'");
+  }
+  range.set_first_frame(first);
+  range.set_last_frame(last);
+  for (absl::string_view p : absl::StrSplit(parts[2], ',', absl::SkipEmpty())) {
+    range.add_back_to_front(std::string(p));
+  }
+  if (range.back_to_front_size() < 2) return bad("list two or more parts");
+  return range;  // part names are checked by the renderer
+}
 
 absl::Status LoadCharacterFolder(const std::string& dir, v1::Character* out) {
   struct File {
@@ -105,7 +144,9 @@ absl::StatusOr<RenderSummary> RenderToPath(RendererClient& renderer,
 int RunRender(const Endpoints& ep, const ArgList& raw) {
   ArgSpec spec;
   spec.value_flags = {"out", "format", "width", "height", "title",
-                      "character", "character-name", "character_name", "fps"};
+                      "character", "character-name", "stored", "fps",
+                      "depth", "azimuth", "elevation"};
+  spec.bool_flags = {"transparent"};
   int code = 0;
   auto args = ParseOrExit("render", raw, spec, kRenderUsage, &code);
   if (!args) return code;
@@ -118,12 +159,14 @@ int RunRender(const Endpoints& ep, const ArgList& raw) {
   const std::string out = *args->Get("out");
   std::string format = args->GetOr("format", "");
   if (format.empty()) {
+    const std::string ext = std::filesystem::path(out).extension().string();
     format = (out.back() == '/' || std::filesystem::is_directory(out)) ? "png"
-                                                                        : "mp4";
+             : ext == ".gif" || ext == ".GIF"                         ? "gif"
+                                                                      : "mp4";
   }
-  if (format != "mp4" && format != "png") {
+  if (format != "mp4" && format != "png" && format != "gif") {
     return UsageError("render", absl::InvalidArgumentError(
-                                    "--format: mp4 or png, got '" + format + "'"),
+                                    "--format: mp4, gif or png, got '" + format + "'"),
                       kRenderUsage);
   }
   auto width = args->GetInt("width", 0);
@@ -132,9 +175,33 @@ int RunRender(const Endpoints& ep, const ArgList& raw) {
   for (const absl::Status& s : {width.status(), height.status(), fps.status()}) {
     if (!s.ok()) return UsageError("render", s, kRenderUsage);
   }
+  auto azimuth = args->GetDouble("azimuth", 0);
+  auto elevation = args->GetDouble("elevation", 0);
+  for (const absl::Status& s : {azimuth.status(), elevation.status()}) {
+    if (!s.ok()) return UsageError("render", s, kRenderUsage);
+  }
   v1::RenderRequest request;
+  for (const std::string& spec_text : args->GetAll("depth")) {
+    auto range = ParseDepthRange(spec_text);
+    if (!range.ok()) return UsageError("render", range.status(), kRenderUsage);
+    *request.add_depth_order() = *std::move(range);
+  }
   for (size_t i = 0; i < files.size(); ++i) {
-    auto seq = LoadSequenceProto(files[i]);
+    absl::StatusOr<v1::SkeletonSequence> seq;
+    std::string ext = std::filesystem::path(files[i]).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    if (ext == ".bvh") {
+      ExtractorClient extractor(ep.extractor, ep.timeout_s);
+      ImportFlags flags;
+      flags.format = v1::MOTION_FORMAT_BVH;
+      flags.azimuth_deg = *azimuth;
+      flags.elevation_deg = *elevation;
+      auto imported = ImportFile(extractor, files[i], flags);
+      if (!imported.ok()) return Fail("render", imported.status());
+      seq = std::move(*imported->mutable_sequence());
+    } else {
+      seq = LoadSequenceProto(files[i]);
+    }
     if (!seq.ok()) return Fail("render", seq.status());
     if (i == 0) {
       *request.mutable_sequence() = std::move(*seq);
@@ -144,10 +211,10 @@ int RunRender(const Endpoints& ep, const ArgList& raw) {
   }
   for (const auto& t : args->GetAll("title")) request.add_titles(t);
   if (auto n = args->Get("character-name")) request.mutable_character()->set_name(*n);
-  if (auto stored = args->Get("character_name")) {
+  if (auto stored = args->Get("stored")) {
     if (args->Get("character") || args->Get("character-name")) {
       return UsageError("render", absl::InvalidArgumentError(
-                                      "--character_name (a stored character) cannot be combined "
+                                      "--stored (a stored character) cannot be combined "
                                       "with --character or --character-name"),
                         kRenderUsage);
     }
@@ -160,8 +227,10 @@ int RunRender(const Endpoints& ep, const ArgList& raw) {
   request.mutable_style()->set_width(static_cast<int>(*width));
   request.mutable_style()->set_height(static_cast<int>(*height));
   request.set_fps(*fps);
-  request.set_format(format == "png" ? v1::OUTPUT_FORMAT_PNG_SEQUENCE
-                                     : v1::OUTPUT_FORMAT_MP4);
+  request.set_format(format == "png"   ? v1::OUTPUT_FORMAT_PNG_SEQUENCE
+                     : format == "gif" ? v1::OUTPUT_FORMAT_GIF
+                                       : v1::OUTPUT_FORMAT_MP4);
+  request.mutable_style()->set_transparent(args->Has("transparent"));
   RendererClient renderer(ep.renderer, ep.timeout_s);
   auto summary = RenderToPath(renderer, request, out);
   if (!summary.ok()) return Fail("render", summary.status());

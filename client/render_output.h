@@ -21,6 +21,11 @@ struct RenderSummary {
 // Fills a Character message from an AnimatedDrawings character folder
 // (texture.png, mask.png, char_cfg.yaml, sent as they are: the renderer
 // decodes and validates them); the name defaults to the folder's.
+// "--depth FIRST:LAST:part,part,..." (LAST may be "end") -> a depth order
+// range; InvalidArgument naming the flag's text. Part names are checked by
+// the renderer.
+absl::StatusOr<v1::DepthOrderRange> ParseDepthRange(const std::string& text);
+
 absl::Status LoadCharacterFolder(const std::string& dir, v1::Character* out);
 
 // Runs `request` and writes to `out` (a file for MP4, a directory for PNG).

@@ -411,6 +411,18 @@ absl::StatusOr<std::vector<KeyPointSource>> MapBvhJoints(
   return Mapper(clip, joint_map, warnings ? warnings : &ignored).Run();
 }
 
+namespace {
+Eigen::Matrix3d CameraRotation(const OrthoCamera& camera, double extra_azimuth_deg) {
+  return Eigen::AngleAxisd(Deg2Rad(camera.elevation_deg), Eigen::Vector3d::UnitX()).toRotationMatrix() *
+         Eigen::AngleAxisd(Deg2Rad(camera.azimuth_deg + extra_azimuth_deg), Eigen::Vector3d::UnitY())
+             .toRotationMatrix();
+}
+}  // namespace
+
+double DepthOrtho(const OrthoCamera& camera, double extra_azimuth_deg, const Eigen::Vector3d& p) {
+  return (CameraRotation(camera, extra_azimuth_deg) * p).z();
+}
+
 Eigen::Vector2d ProjectOrtho(const OrthoCamera& camera,
                              double extra_azimuth_deg,
                              const Eigen::Vector3d& p) {
@@ -469,12 +481,13 @@ absl::StatusOr<BvhImport> ImportBvh(const BvhClip& clip,
   seq.unit = options.unit;
   seq.points.resize(frames, kFeatureDim);
   seq.confidence = Eigen::MatrixXd::Ones(frames, kNumJoints);
+  result.depth.resize(frames, kNumJoints);
   for (int f = 0; f < frames; ++f) {
     const Eigen::Matrix3Xd pose = ForwardKinematics(clip, f);
     for (int k = 0; k < kNumJoints; ++k) {
-      seq.set(f, k,
-              ProjectOrtho(options.camera, extra_azimuth,
-                           ToYUp(At(pose, (*sources)[k]), z_up)));
+      const Eigen::Vector3d p = ToYUp(At(pose, (*sources)[k]), z_up);
+      seq.set(f, k, ProjectOrtho(options.camera, extra_azimuth, p));
+      result.depth(f, k) = DepthOrtho(options.camera, extra_azimuth, p);
     }
   }
   return result;

@@ -52,6 +52,10 @@ struct BvhImportOptions {
 
 struct BvhImport {
   SkeletonSequence sequence;  // kWorld, y up, fps = 1 / frame_time
+  // #frames by 17: each key point's depth toward the viewer through the
+  // camera (larger = nearer), in the file's unit; what the renderer orders a
+  // drawn character's overlapping parts by.
+  Eigen::MatrixXd depth;
   // Key point name -> BVH joint used, or a description of the fallback
   // (e.g. "midpoint(pelvis, thorax)").
   std::map<std::string, std::string> mapping;
@@ -84,6 +88,9 @@ absl::StatusOr<BvhImport> ImportBvh(const BvhClip& clip,
 Eigen::Vector2d ProjectOrtho(const OrthoCamera& camera,
                              double extra_azimuth_deg,
                              const Eigen::Vector3d& p);
+// The same projection's depth toward the viewer (the camera looks along -z
+// of its frame: larger = nearer).
+double DepthOrtho(const OrthoCamera& camera, double extra_azimuth_deg, const Eigen::Vector3d& p);
 
 // Labels of a clip named "<prefix>_<content>_<style>_<take>" (Bandai-1:
 // "dataset-1_walk_happy_002"). Split from the right: take is the last

@@ -32,7 +32,7 @@ absl::Status AsInputError(const absl::Status& st, absl::string_view file) {
 }
 
 absl::StatusOr<SkeletonSequence> ImportBvhBytes(
-    const v1::ImportMotionRequest& req, std::vector<std::string>* warnings) {
+    const v1::ImportMotionRequest& req, std::vector<std::string>* warnings, Eigen::MatrixXd* depth) {
   const std::string name = req.file_name().empty() ? "motion.bvh"
                                                    : req.file_name();
   auto clip = io::ParseBvh(req.content(), name);
@@ -55,6 +55,7 @@ absl::StatusOr<SkeletonSequence> ImportBvhBytes(
   if (!imported.ok()) return imported.status();
   warnings->insert(warnings->end(), imported->warnings.begin(),
                    imported->warnings.end());
+  *depth = std::move(imported->depth);
   return std::move(imported->sequence);
 }
 
@@ -98,11 +99,12 @@ absl::StatusOr<v1::ImportMotionResponse> ImportMotion(
         absl::StrCat("content: empty file '", request.file_name(), "'"));
   }
   std::vector<std::string> warnings;
+  Eigen::MatrixXd depth;  // BVH only: key point depth toward the viewer
   absl::StatusOr<SkeletonSequence> seq =
       absl::InvalidArgumentError(absl::StrCat("format: unknown value ", format));
   switch (format) {
     case v1::MOTION_FORMAT_BVH:
-      seq = ImportBvhBytes(request, &warnings);
+      seq = ImportBvhBytes(request, &warnings, &depth);
       break;
     case v1::MOTION_FORMAT_SEQUENCE_JSON:
       seq = ReadSequenceJson(request.content());
@@ -128,6 +130,10 @@ absl::StatusOr<v1::ImportMotionResponse> ImportMotion(
   }
   v1::ImportMotionResponse response;
   ToProto(*seq, response.mutable_sequence());
+  if (depth.rows() == seq->num_frames() && depth.cols() == kNumJoints && depth.allFinite()) {
+    for (int f = 0; f < depth.rows(); ++f)
+      for (int j = 0; j < kNumJoints; ++j) response.mutable_sequence()->add_depth(depth(f, j));
+  }
   for (auto& w : warnings) response.add_warnings(std::move(w));
   return response;
 }

@@ -30,6 +30,19 @@ TEST(BvhImport, AzimuthNinetyMapsZToImageX) {
               1e-12);
 }
 
+TEST(BvhImport, DepthIsTowardTheViewerAndCompletesTheRotation) {
+  // Front view: the character faces the camera (+z), so +z is nearer.
+  EXPECT_NEAR(DepthOrtho(OrthoCamera{}, 0.0, {0, 0, 1}), 1.0, 1e-12);
+  const OrthoCamera side{.azimuth_deg = 90.0};
+  EXPECT_NEAR(DepthOrtho(side, 0.0, {1, 0, 0}), -1.0, 1e-12);
+  // Projection and depth together are a rotation: lengths are kept.
+  const OrthoCamera odd{.azimuth_deg = 37.0, .elevation_deg = 21.0};
+  const Eigen::Vector3d p(3, -4, 7);
+  const Eigen::Vector2d q = ProjectOrtho(odd, 11.0, p);
+  const double d = DepthOrtho(odd, 11.0, p);
+  EXPECT_NEAR(q.squaredNorm() + d * d, p.squaredNorm(), 1e-9);
+}
+
 double Dist(const SkeletonSequence& s, int f, Joint a, Joint b) {
   return (s.at(f, Index(a)) - s.at(f, Index(b))).norm();
 }
@@ -72,6 +85,26 @@ absl::StatusOr<BvhImport> Import(const std::string& path,
   absl::StatusOr<BvhClip> clip = ReadBvhFile(path);
   if (!clip.ok()) return clip.status();
   return ImportBvh(*clip, options);
+}
+
+// A walk seen from the front: each foot is in front of the other in turn.
+TEST(BvhImport, AWalksDepthPutsEachFootInFrontInTurn) {
+  const std::string file = TOONSTYLE_SHARED_FILE("data/bandai1/dataset-1_walk_normal_001.bvh");
+  BvhImportOptions options;
+  options.camera.relative_to_facing = true;
+  absl::StatusOr<BvhImport> im = Import(file, options);
+  ASSERT_TRUE(im.ok()) << im.status();
+  ASSERT_EQ(im->depth.rows(), im->sequence.num_frames());
+  ASSERT_EQ(im->depth.cols(), kNumJoints);
+  EXPECT_TRUE(im->depth.allFinite());
+  int left_ahead = 0, right_ahead = 0;
+  for (int f = 0; f < im->depth.rows(); ++f) {
+    const double ahead = im->depth(f, Index(Joint::kLAnkle)) - im->depth(f, Index(Joint::kRAnkle));
+    if (ahead > 5) ++left_ahead;   // cm
+    if (ahead < -5) ++right_ahead;
+  }
+  EXPECT_GT(left_ahead, im->depth.rows() / 10);
+  EXPECT_GT(right_ahead, im->depth.rows() / 10);
 }
 
 TEST(BvhImport, BandaiClipMapsToPlausibleSeventeenPoints) {

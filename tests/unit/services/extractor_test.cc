@@ -218,6 +218,8 @@ TEST(MotionImport, BvhLabelsComeFromTheFileNameWhenNotGiven) {
   EXPECT_GT(out->sequence().num_frames(), 0);
   EXPECT_EQ(out->sequence().points_size(),
             out->sequence().num_frames() * kFeatureDim);
+  // A BVH brings its key points' depth (for the renderer's part order).
+  EXPECT_EQ(out->sequence().depth_size(), out->sequence().num_frames() * kNumJoints);
   r.set_character("sad");
   r.set_motion_class("run");
   auto labelled = ImportMotion(r);
