@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <random>
+#include <thread>
 
 #include "core/deform/deformer.h"
 #include "core/deform/mesh.h"
@@ -201,6 +202,31 @@ TEST(CharacterDeformer, WithSubkeysRestIsRestAndARigidMoveIsRigid) {
   EXPECT_LT((v - ((d->mesh().V * r.transpose()).rowwise() + t)).cwiseAbs().maxCoeff(), kRigidMeshTol);
   EXPECT_THAT(std::string(d->DeformWithSubkeys(d->character().rest, Eigen::MatrixXd(2, 2), &v).message()),
               HasSubstr("subkey targets"));
+}
+
+// The renderer deforms frames on worker threads in any order: Deform keeps
+// no per-sequence state, so frames in reverse on two threads give the
+// sequential results bit for bit.
+TEST(CharacterDeformer, WithSubkeysFramesInAnyOrderOnThreadsMatchSequential) {
+  DeformerOptions o;
+  o.subkeys = On();
+  absl::StatusOr<CharacterDeformer> d = CharacterDeformer::Create(testing::DrawFigure(BentOmegas()), o);
+  ASSERT_TRUE(d.ok()) << d.status();
+  std::mt19937 rng(3);
+  std::normal_distribution<double> step(0, 5);
+  std::vector<Eigen::MatrixXd> poses(16, d->character().rest), seq(16), par(16);
+  for (size_t f = 1; f < poses.size(); ++f) {
+    poses[f] = poses[f - 1];
+    for (int j = 0; j < kNumJoints; ++j) poses[f].row(j) += Eigen::RowVector2d(step(rng), step(rng));
+  }
+  for (size_t f = 0; f < poses.size(); ++f) ASSERT_TRUE(d->Deform(poses[f], &seq[f]).ok());
+  auto worker = [&](int start) {
+    for (int f = static_cast<int>(poses.size()) - 1 - start; f >= 0; f -= 2) (void)d->Deform(poses[f], &par[f]);
+  };
+  std::thread a(worker, 0), b(worker, 1);
+  a.join();
+  b.join();
+  for (size_t f = 0; f < poses.size(); ++f) EXPECT_EQ(par[f], seq[f]) << "frame " << f;
 }
 
 // Every shared character doing jumping jacks (arms and legs swing wide):
