@@ -34,6 +34,8 @@ constexpr char kRenderUsage[] =
     "                        r_forearm l_thigh l_shin r_thigh r_shin);\n"
     "                        repeatable, a later one wins where they overlap\n"
     "  --azimuth A --elevation E  camera for .bvh files (degrees, default 0)\n"
+    "  --scale S             drawn character: output pixels per drawing pixel\n"
+    "                        (default: fit the clip into the frame)\n"
     "  --width W --height H  panel size in pixels (default 640 x 640)\n"
     "  --title T             panel title, repeatable (one per file, in order)\n"
     "  --character DIR       draw this character doing every sequence instead of\n"
@@ -145,7 +147,7 @@ int RunRender(const Endpoints& ep, const ArgList& raw) {
   ArgSpec spec;
   spec.value_flags = {"out", "format", "width", "height", "title",
                       "character", "character-name", "stored", "fps",
-                      "depth", "azimuth", "elevation"};
+                      "depth", "azimuth", "elevation", "scale"};
   spec.bool_flags = {"transparent"};
   int code = 0;
   auto args = ParseOrExit("render", raw, spec, kRenderUsage, &code);
@@ -175,6 +177,8 @@ int RunRender(const Endpoints& ep, const ArgList& raw) {
   for (const absl::Status& s : {width.status(), height.status(), fps.status()}) {
     if (!s.ok()) return UsageError("render", s, kRenderUsage);
   }
+  auto scale = args->GetDouble("scale", 0);
+  if (!scale.ok()) return UsageError("render", scale.status(), kRenderUsage);
   auto azimuth = args->GetDouble("azimuth", 0);
   auto elevation = args->GetDouble("elevation", 0);
   for (const absl::Status& s : {azimuth.status(), elevation.status()}) {
@@ -231,6 +235,7 @@ int RunRender(const Endpoints& ep, const ArgList& raw) {
                      : format == "gif" ? v1::OUTPUT_FORMAT_GIF
                                        : v1::OUTPUT_FORMAT_MP4);
   request.mutable_style()->set_transparent(args->Has("transparent"));
+  request.mutable_style()->set_scale(*scale);
   RendererClient renderer(ep.renderer, ep.timeout_s);
   auto summary = RenderToPath(renderer, request, out);
   if (!summary.ok()) return Fail("render", summary.status());

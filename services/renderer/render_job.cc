@@ -200,6 +200,11 @@ absl::Status RunRender(const v1::RenderRequest& request,
   }
   auto options = RenderOptionsFromRequest(request, limits);
   if (!options.ok()) return options.status();
+  if (!(request.style().scale() >= 0 && request.style().scale() <= 100)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("style.scale: output pixels per drawing pixel must be in [0, 100] (0 = fit), got ",
+                     request.style().scale()));
+  }
   if (request.style().transparent()) {
     if (request.format() != v1::OUTPUT_FORMAT_PNG_SEQUENCE) {
       return absl::InvalidArgumentError("style.transparent: only PNG_SEQUENCE frames carry alpha (not MP4 or GIF)");
@@ -241,6 +246,7 @@ absl::Status RunRender(const v1::RenderRequest& request,
     if (!depth_ranks.ok()) return depth_ranks.status();
     raster::CharacterRenderOptions character_options = CharacterOptions(*options);
     character_options.transparent = request.style().transparent();
+    character_options.shared_scale = request.style().scale();
     composer = raster::PanelComposer::Characters(*deformer, sequences, character_options, titles, *depth_ranks);
   } else {
     std::vector<std::string> labels;

@@ -111,6 +111,32 @@ TEST(RenderFormats, TransparentPngFramesCarryTheSilhouetteInAlpha) {
   }
 }
 
+// A fixed scale draws the character at that size whatever the clip: twice
+// the scale, about four times the opaque pixels.
+TEST(RenderFormats, AFixedScaleSetsTheDrawingsSize) {
+  const std::string dir = TOONSTYLE_SHARED_FILE("data/animated_drawings/characters/char2");
+  auto opaque = [&](double scale) {
+    v1::RenderRequest r = CharacterRequest(dir, 2, v1::OUTPUT_FORMAT_PNG_SEQUENCE);
+    r.mutable_style()->set_width(400);
+    r.mutable_style()->set_height(400);
+    r.mutable_style()->set_transparent(true);
+    r.mutable_style()->set_scale(scale);
+    auto frames = RenderPngs(r);
+    EXPECT_TRUE(frames.ok()) << frames.status();
+    if (!frames.ok() || frames->empty()) return 0;
+    std::vector<cv::Mat> ch;
+    cv::split(frames->begin()->second, ch);
+    return cv::countNonZero(ch[3] > 127);
+  };
+  const int small = opaque(0.25), large = opaque(0.5);
+  ASSERT_GT(small, 100);
+  EXPECT_NEAR(static_cast<double>(large) / small, 4.0, 0.4);
+  auto sink = [](const v1::RenderChunk&) { return true; };
+  v1::RenderRequest bad = CharacterRequest(dir, 2, v1::OUTPUT_FORMAT_PNG_SEQUENCE);
+  bad.mutable_style()->set_scale(-1);
+  EXPECT_THAT(std::string(RunRender(bad, {}, sink, nullptr).message()), HasSubstr("style.scale"));
+}
+
 TEST(RenderFormats, TransparencyOnlyWhereItCanExist) {
   const std::string dir = TOONSTYLE_SHARED_FILE("data/animated_drawings/characters/char2");
   auto sink = [](const v1::RenderChunk&) { return true; };
