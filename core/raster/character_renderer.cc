@@ -57,6 +57,7 @@ bool CharacterRenderOptions::IsValid(std::string* error) const {
   if (num_threads < 1 || num_threads > 256) return fail(absl::StrCat("num_threads must be in [1, 256], got ", num_threads));
   if (!background.empty() && background.type() != CV_8UC3 && background.type() != CV_8UC4)
     return fail("background must be 8-bit BGR or BGRA");
+  if (absl::Status s = limb_keys.Validate(); !s.ok()) return fail(absl::StrCat("limb_keys: ", s.message()));
   return true;
 }
 
@@ -118,7 +119,11 @@ absl::StatusOr<Eigen::MatrixXd> CharacterRenderer::FrameVertices(int f, deform::
   Eigen::MatrixXd pose(kNumJoints, 2);
   for (int j = 0; j < kNumJoints; ++j) pose.row(j) << keypoints_(f, 2 * j), keypoints_(f, 2 * j + 1);
   Eigen::MatrixXd v;
-  if (absl::Status s = deformer_->Deform(pose, &v, info); !s.ok())
+  bool keyed = false;
+  for (const auto& k : options_.limb_keys.keys) keyed = keyed || !k.empty();
+  const absl::Status s = keyed ? deformer_->Deform(pose, options_.limb_keys.At(f, deformer_->subkeys().omega), &v, info)
+                               : deformer_->Deform(pose, &v, info);
+  if (!s.ok())
     return absl::Status(s.code(), absl::StrCat("frame ", f, ": ", s.message()));
   Eigen::MatrixXd out = (v.array() + 0.5).matrix() * scale_;
   out.rowwise() += offset_;

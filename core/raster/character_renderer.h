@@ -26,6 +26,7 @@
 #include "absl/status/statusor.h"
 #include "core/deform/deformer.h"
 #include "core/deform/depth_order.h"
+#include "core/deform/limb_model.h"
 #include "core/raster/mesh_rasterizer.h"
 
 namespace toonstyle::raster {
@@ -42,6 +43,9 @@ struct CharacterRenderOptions {
   double shared_scale = 0;
   int num_threads = 1;       // rasterizer threads, 1..256
   std::string label;         // drawn in the top-left corner
+  // The limbs' Bezier bend (omega, deform/limb_model.h) keyed by frame and
+  // interpolated; limbs without keys keep the drawing's fitted omega.
+  deform::LimbOmegaKeys limb_keys;
 
   bool IsValid(std::string* error) const;
 };

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <mutex>
 #include <vector>
@@ -15,6 +16,7 @@
 #include "core/deform/character.h"
 #include "core/deform/deformer.h"
 #include "core/deform/depth_order.h"
+#include "core/deform/limb_model.h"
 #include "core/raster/frame_prefetch.h"
 #include "core/raster/panels.h"
 
@@ -182,6 +184,34 @@ absl::StatusOr<std::vector<std::vector<deform::PartRanks>>> DepthRanksFromReques
   return out;
 }
 
+// The request's limb bends as omega keys per limb.
+absl::StatusOr<deform::LimbOmegaKeys> LimbKeysFromRequest(const v1::RenderRequest& request) {
+  deform::LimbOmegaKeys keys;
+  for (int i = 0; i < request.limb_bends_size(); ++i) {
+    const v1::LimbBendKey& k = request.limb_bends(i);
+    const std::string field = absl::StrCat("limb_bends[", i, "]");
+    int limb = -1;
+    for (int l = 0; l < deform::kNumLimbs; ++l) {
+      if (deform::kBodyPartNames[static_cast<int>(deform::kLimbParts[l])] == k.limb()) limb = l;
+    }
+    if (limb < 0) {
+      return absl::InvalidArgumentError(absl::StrCat(field, ".limb: '", k.limb(),
+                                                     "' is not a limb (l_upper_arm, l_forearm, r_upper_arm, "
+                                                     "r_forearm, l_thigh, l_shin, r_thigh, r_shin)"));
+    }
+    if (k.frame() < 0) return absl::InvalidArgumentError(absl::StrCat(field, ".frame must be >= 0, got ", k.frame()));
+    if (!std::isfinite(k.w1()) || !std::isfinite(k.w2()) || std::abs(k.w1()) > 10 || std::abs(k.w2()) > 10) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ": w1 and w2 must be finite and within [-10, 10], got ", k.w1(), ", ", k.w2()));
+    }
+    if (!keys.keys[limb].emplace(k.frame(), deform::Omega{k.w1(), k.w2()}).second) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ": limb '", k.limb(), "' has two keys at frame ", k.frame()));
+    }
+  }
+  return keys;
+}
+
 }  // namespace
 
 absl::Status RunRender(const v1::RenderRequest& request,
@@ -247,11 +277,17 @@ absl::Status RunRender(const v1::RenderRequest& request,
     raster::CharacterRenderOptions character_options = CharacterOptions(*options);
     character_options.transparent = request.style().transparent();
     character_options.shared_scale = request.style().scale();
+    auto keys = LimbKeysFromRequest(request);
+    if (!keys.ok()) return keys.status();
+    character_options.limb_keys = *std::move(keys);
     composer = raster::PanelComposer::Characters(*deformer, sequences, character_options, titles, *depth_ranks);
   } else {
     std::vector<std::string> labels;
     if (!request.character().name().empty()) {
       labels.push_back(request.character().name());
+    }
+    if (request.limb_bends_size() > 0) {
+      return absl::InvalidArgumentError("limb_bends: only a drawn character has limbs to bend (no character given)");
     }
     if (request.depth_order_size() > 0) {
       return absl::InvalidArgumentError("depth_order: only a drawn character has parts to order (no character given)");

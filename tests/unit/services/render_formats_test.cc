@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <map>
 
@@ -192,6 +193,35 @@ TEST(RenderFormats, DepthOrderRangesAndSourceDepthReorderTheParts) {
   int differs = 0;
   for (int f = 0; f < n; ++f) differs += Same(base->at(f), with_depth->at(f)) ? 0 : 1;
   EXPECT_GE(differs, 1);
+}
+
+// One bend key on the right forearm holds over the whole clip, so every
+// frame changes; bad keys are named.
+TEST(RenderFormats, LimbBendKeysBendTheDrawnLimb) {
+  const std::string dir = TOONSTYLE_SHARED_FILE("data/animated_drawings/characters/char2");
+  v1::RenderRequest plain = CharacterRequest(dir, 4, v1::OUTPUT_FORMAT_PNG_SEQUENCE);
+  auto base = RenderPngs(plain);
+  ASSERT_TRUE(base.ok()) << base.status();
+  v1::RenderRequest bent = plain;
+  v1::LimbBendKey* k = bent.add_limb_bends();
+  k->set_frame(0);
+  k->set_limb("r_forearm");
+  k->set_w1(0.5);
+  k->set_w2(0.35);
+  auto with_bend = RenderPngs(bent);
+  ASSERT_TRUE(with_bend.ok()) << with_bend.status();
+  for (int f = 0; f < 4; ++f) EXPECT_FALSE(Same(base->at(f), with_bend->at(f))) << "frame " << f;
+
+  auto sink = [](const v1::RenderChunk&) { return true; };
+  v1::RenderRequest bad = plain;
+  bad.add_limb_bends()->set_limb("tail");
+  EXPECT_THAT(std::string(RunRender(bad, {}, sink, nullptr).message()), HasSubstr("limb_bends[0].limb: 'tail'"));
+  v1::RenderRequest twice = bent;
+  *twice.add_limb_bends() = *k;
+  EXPECT_THAT(std::string(RunRender(twice, {}, sink, nullptr).message()), HasSubstr("two keys at frame 0"));
+  v1::RenderRequest nan = bent;
+  nan.mutable_limb_bends(0)->set_w2(NAN);
+  EXPECT_THAT(std::string(RunRender(nan, {}, sink, nullptr).message()), HasSubstr("finite"));
 }
 
 TEST(RenderFormats, BadDepthInputIsNamed) {
