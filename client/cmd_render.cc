@@ -34,6 +34,10 @@ constexpr char kRenderUsage[] =
     "                        r_forearm l_thigh l_shin r_thigh r_shin);\n"
     "                        repeatable, a later one wins where they overlap\n"
     "  --azimuth A --elevation E  camera for .bvh files (degrees, default 0)\n"
+    "  --bend F:LIMB:W1,W2   drawn character: limb LIMB (l_upper_arm ... r_shin)\n"
+    "                        bent as omega (W1, W2) at frame F (Eq. 10; 0.5,0 =\n"
+    "                        straight); keys interpolate, one key holds\n"
+    "                        for the clip; repeatable\n"
     "  --scale S             drawn character: output pixels per drawing pixel\n"
     "                        (default: fit the clip into the frame)\n"
     "  --width W --height H  panel size in pixels (default 640 x 640)\n"
@@ -72,6 +76,26 @@ absl::StatusOr<v1::DepthOrderRange> ParseDepthRange(const std::string& text) {
   }
   if (range.back_to_front_size() < 2) return bad("list two or more parts");
   return range;  // part names are checked by the renderer
+}
+
+absl::StatusOr<v1::LimbBendKey> ParseBendKey(const std::string& text) {
+  const std::vector<std::string> parts = absl::StrSplit(text, ':');
+  auto bad = [&](const std::string& why) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--bend '", text, "': ", why, " (expected FRAME:LIMB:W1,W2 e.g. 0:r_forearm:0.5,0.2)"));
+  };
+  if (parts.size() != 3) return bad("needs three fields separated by ':'");
+  v1::LimbBendKey key;
+  int frame = 0;
+  if (!absl::SimpleAtoi(parts[0], &frame)) return bad("FRAME is not a frame number");
+  const std::vector<std::string> w = absl::StrSplit(parts[2], ',');
+  double w1 = 0, w2 = 0;
+  if (w.size() != 2 || !absl::SimpleAtod(w[0], &w1) || !absl::SimpleAtod(w[1], &w2)) return bad("W1,W2 are not two numbers");
+  key.set_frame(frame);
+  key.set_limb(parts[1]);
+  key.set_w1(w1);
+  key.set_w2(w2);
+  return key;  // the limb name and ranges are checked by the renderer
 }
 
 absl::Status LoadCharacterFolder(const std::string& dir, v1::Character* out) {
@@ -147,7 +171,7 @@ int RunRender(const Endpoints& ep, const ArgList& raw) {
   ArgSpec spec;
   spec.value_flags = {"out", "format", "width", "height", "title",
                       "character", "character-name", "stored", "fps",
-                      "depth", "azimuth", "elevation", "scale"};
+                      "depth", "azimuth", "elevation", "scale", "bend"};
   spec.bool_flags = {"transparent"};
   int code = 0;
   auto args = ParseOrExit("render", raw, spec, kRenderUsage, &code);
@@ -189,6 +213,11 @@ int RunRender(const Endpoints& ep, const ArgList& raw) {
     auto range = ParseDepthRange(spec_text);
     if (!range.ok()) return UsageError("render", range.status(), kRenderUsage);
     *request.add_depth_order() = *std::move(range);
+  }
+  for (const std::string& text : args->GetAll("bend")) {
+    auto key = ParseBendKey(text);
+    if (!key.ok()) return UsageError("render", key.status(), kRenderUsage);
+    *request.add_limb_bends() = *std::move(key);
   }
   for (size_t i = 0; i < files.size(); ++i) {
     absl::StatusOr<v1::SkeletonSequence> seq;

@@ -26,6 +26,10 @@ struct RenderSummary {
 // the renderer.
 absl::StatusOr<v1::DepthOrderRange> ParseDepthRange(const std::string& text);
 
+// "--bend FRAME:LIMB:W1,W2" -> a limb bend key; InvalidArgument naming the
+// flag's text. Limb names and ranges are checked by the renderer.
+absl::StatusOr<v1::LimbBendKey> ParseBendKey(const std::string& text);
+
 absl::Status LoadCharacterFolder(const std::string& dir, v1::Character* out);
 
 // Runs `request` and writes to `out` (a file for MP4, a directory for PNG).
