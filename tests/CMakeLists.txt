@@ -1,5 +1,5 @@
 add_subdirectory(support)
-foreach(area skeleton motion io factorization store raster deform sample style eval plot harness services)
+foreach(area skeleton motion io factorization store raster deform tracking sample style eval plot harness services)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/${area}/CMakeLists.txt)
     add_subdirectory(unit/${area})
   endif()

@@ -3,6 +3,9 @@
 # registry, the interpolate and Lucas-Kanade baselines, the contour tracker.
 toonstyle_add_library(tracking
   SOURCES annotations.cc tracker.cc interpolate_tracker.cc lk_tracker.cc
+    contour_spline.cc contour_image.cc contour_limb.cc contour_energy.cc contour_keypoints.cc
+    contour_tracker.cc
   PUBLIC_DEPS toonstyle::skeleton Eigen3::Eigen absl::status absl::statusor ${OpenCV_LIBS}
-  PRIVATE_DEPS absl::strings absl::str_format nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS absl::strings absl::str_format nlohmann_json::nlohmann_json
+    opencv_video)  # calcOpticalFlowPyrLK (imported by find_package(OpenCV) though not a listed component)
 target_include_directories(toonstyle_tracking PUBLIC ${OpenCV_INCLUDE_DIRS})
