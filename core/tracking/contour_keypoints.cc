@@ -1,0 +1,145 @@
+#include "core/tracking/contour_keypoints.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Dense>
+
+namespace toonstyle::tracking {
+namespace {
+
+Eigen::Vector2d Perp(const Eigen::Vector2d& d) { return {-d.y(), d.x()}; }
+
+// One Gauss-Newton pass of FitSimilarity on one level (scale = 2^level).
+Similarity GaussNewton(const RegionTemplate& region, const cv::Mat& image, double scale,
+                       Similarity s, int iterations) {
+  const int n = static_cast<int>(region.points.rows());
+  for (int it = 0; it < iterations; ++it) {
+    Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
+    Eigen::Vector4d g = Eigen::Vector4d::Zero();
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector2d x = region.points.row(i).transpose();
+      const Eigen::Vector2d y = s.Apply(x) / scale;
+      Eigen::Vector3d c, dx, dy;
+      SampleColorImage(image, y.x(), y.y(), &c, &dx, &dy);
+      const Eigen::Vector3d r = c - region.colors.row(i).transpose();
+      const Eigen::Vector2d q = x - s.center;
+      // d y / d (a, b, tx, ty), in full-resolution pixels.
+      Eigen::Matrix<double, 2, 4> dp;
+      dp << q.x(), -q.y(), 1, 0, q.y(), q.x(), 0, 1;
+      Eigen::Matrix<double, 3, 2> gi;
+      gi.col(0) = dx / scale;
+      gi.col(1) = dy / scale;
+      const Eigen::Matrix<double, 3, 4> J = gi * dp;
+      H += J.transpose() * J;
+      g += J.transpose() * r;
+    }
+    // Damping keeps flat regions from running away.
+    for (int k = 0; k < 4; ++k) H(k, k) += 1e-6 + 1e-3 * H(k, k);
+    const Eigen::Vector4d delta = H.ldlt().solve(-g);
+    if (!delta.allFinite()) break;
+    s.a += delta(0);
+    s.b += delta(1);
+    s.t += delta.tail<2>();
+    if (delta.tail<2>().norm() < 0.01 * scale) break;
+  }
+  return s;
+}
+
+}  // namespace
+
+JointWeights SolveJointWeights(const Eigen::Vector2d& p1, const Eigen::Vector2d& p2,
+                               const Eigen::Vector2d& joint) {
+  const Eigen::Vector2d d = p1 - p2;
+  const double l2 = d.squaredNorm();
+  if (l2 < 1e-12) return {};
+  return {(joint - p2).dot(d) / l2, (joint - p2).dot(Perp(d)) / l2};
+}
+
+Eigen::Vector2d ApplyJointWeights(const Eigen::Vector2d& p1, const Eigen::Vector2d& p2,
+                                  const JointWeights& weights) {
+  const Eigen::Vector2d d = p1 - p2;
+  return p2 + weights.w * d + weights.v * Perp(d);
+}
+
+Eigen::Vector2d Similarity::Apply(const Eigen::Vector2d& x) const {
+  const Eigen::Vector2d q = x - center;
+  return Eigen::Vector2d(a * q.x() - b * q.y(), b * q.x() + a * q.y()) + center + t;
+}
+
+RegionTemplate MakeTemplate(const FrameFeatures& features, const Eigen::MatrixXd& points) {
+  RegionTemplate r;
+  r.points = points;
+  r.colors.resize(points.rows(), 3);
+  for (int i = 0; i < points.rows(); ++i) {
+    Eigen::Vector3d c;
+    SampleColor(features, points(i, 0), points(i, 1), &c, nullptr, nullptr);
+    r.colors.row(i) = c.transpose();
+  }
+  if (points.rows() > 0) r.center = points.colwise().mean().transpose();
+  return r;
+}
+
+Eigen::MatrixXd RegionAround(const cv::Mat& mask, const Eigen::MatrixXd& polyline, double radius,
+                             int step) {
+  step = std::max(1, step);
+  Eigen::Vector2d lo = polyline.colwise().minCoeff().transpose().array() - radius;
+  Eigen::Vector2d hi = polyline.colwise().maxCoeff().transpose().array() + radius;
+  const int x0 = std::max(0, static_cast<int>(std::floor(lo.x())));
+  const int y0 = std::max(0, static_cast<int>(std::floor(lo.y())));
+  const int x1 = std::min(mask.cols - 1, static_cast<int>(std::ceil(hi.x())));
+  const int y1 = std::min(mask.rows - 1, static_cast<int>(std::ceil(hi.y())));
+  std::vector<Eigen::Vector2d> out;
+  for (int y = y0; y <= y1; y += step) {
+    for (int x = x0; x <= x1; x += step) {
+      if (mask.at<unsigned char>(y, x) == 0) continue;
+      const Eigen::Vector2d p(x, y);
+      double best = (p - polyline.row(0).transpose()).norm();
+      for (int i = 0; i + 1 < polyline.rows(); ++i) {
+        const Eigen::Vector2d a = polyline.row(i).transpose(), b = polyline.row(i + 1).transpose();
+        const Eigen::Vector2d d = b - a;
+        const double t = d.squaredNorm() > 0 ? std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+        best = std::min(best, (p - (a + t * d)).norm());
+      }
+      if (best <= radius) out.push_back(p);
+    }
+  }
+  Eigen::MatrixXd m(out.size(), 2);
+  for (size_t i = 0; i < out.size(); ++i) m.row(i) = out[i].transpose();
+  return m;
+}
+
+double SimilarityError(const RegionTemplate& region, const FrameFeatures& frame,
+                       const Similarity& s) {
+  const int n = static_cast<int>(region.points.rows());
+  if (n == 0) return 0;
+  double sum = 0;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector2d y = s.Apply(region.points.row(i).transpose());
+    Eigen::Vector3d c;
+    SampleColor(frame, y.x(), y.y(), &c, nullptr, nullptr);
+    sum += (c - region.colors.row(i).transpose()).squaredNorm();
+  }
+  return std::sqrt(sum / (3.0 * n));
+}
+
+Similarity FitSimilarity(const RegionTemplate& region, const FrameFeatures& frame,
+                         const Similarity& init, double* rms) {
+  // The same map re-expressed around the template centre c:
+  // R (x - c0) + c0 + t0 = R (x - c) + [R (c - c0) + c0 + t0 - c] + c.
+  Similarity s = init;
+  const Eigen::Vector2d q = region.center - init.center;
+  s.center = region.center;
+  s.t = Eigen::Vector2d(init.a * q.x() - init.b * q.y(), init.b * q.x() + init.a * q.y()) +
+        init.center + init.t - region.center;
+  if (region.points.rows() >= 3) {
+    s = GaussNewton(region, frame.coarse[1], 4.0, s, 6);
+    s = GaussNewton(region, frame.coarse[0], 2.0, s, 5);
+    s = GaussNewton(region, frame.color, 1.0, s, 5);
+  }
+  if (rms) *rms = SimilarityError(region, frame, s);
+  return s;
+}
+
+}  // namespace toonstyle::tracking

@@ -1,0 +1,452 @@
+#include "core/tracking/contour_tracker.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_format.h"
+#include "core/skeleton/joints.h"
+#include "core/tracking/contour_image.h"
+#include "core/tracking/contour_keypoints.h"
+#include "core/tracking/contour_spline.h"
+
+namespace toonstyle::tracking {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// The key points on no limb, tracked with the torso region; head separately.
+constexpr int kTorsoJoints[] = {Index(Joint::kPelvis), Index(Joint::kSpine),
+                                Index(Joint::kThorax), Index(Joint::kNeck)};
+
+void ParallelFor(int n, int threads, const std::function<void(int)>& fn) {
+  threads = std::max(1, std::min(threads, n));
+  if (threads == 1) {
+    for (int i = 0; i < n; ++i) fn(i);
+    return;
+  }
+  std::atomic<int> next{0};
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) {
+    pool.emplace_back([&] {
+      for (int i = next++; i < n; i = next++) fn(i);
+    });
+  }
+  for (auto& th : pool) th.join();
+}
+
+bool Finite(const Eigen::MatrixXd& points, int j) {
+  return std::isfinite(points(j, 0)) && std::isfinite(points(j, 1));
+}
+Eigen::Vector2d Point(const Eigen::MatrixXd& points, int j) { return points.row(j).transpose(); }
+
+// What a keyframe fixes for one limb.
+struct KeyLimb {
+  LimbCurves curves;
+  std::array<double, 4> u{};  // calibration parameters: curve 0 prox, dist; curve 1 prox, dist
+  std::array<JointWeights, 2> weights;  // proximal, distal joint
+};
+
+struct KeyState {
+  int frame = 0;
+  Eigen::MatrixXd points;  // 17 by 2
+  cv::Mat mask;
+  std::array<std::optional<KeyLimb>, kNumLimbs> limbs;
+};
+
+std::array<Eigen::Vector2d, 2> LimbJoints(const KeyLimb& key, const LimbCurves& curves) {
+  std::array<Eigen::Vector2d, 2> out;
+  for (int e = 0; e < 2; ++e) {
+    const Eigen::Vector2d p1 = CurvePoint(curves.control[0], key.u[e]);
+    const Eigen::Vector2d p2 = CurvePoint(curves.control[1], key.u[2 + e]);
+    out[e] = ApplyJointWeights(p1, p2, key.weights[e]);
+  }
+  return out;
+}
+
+LimbCurves Transform(const LimbCurves& c, const Similarity& s) {
+  LimbCurves out = c;
+  for (int k = 0; k < 2; ++k)
+    for (int i = 0; i < c.control[k].rows(); ++i)
+      out.control[k].row(i) = s.Apply(c.control[k].row(i).transpose()).transpose();
+  return out;
+}
+
+LimbCurves Blend(const LimbCurves& a, const LimbCurves& b, double tau) {
+  LimbCurves out;
+  for (int k = 0; k < 2; ++k) out.control[k] = (1 - tau) * a.control[k] + tau * b.control[k];
+  return out;
+}
+
+// Samples across the limb (between and slightly beyond its curves).
+Eigen::MatrixXd LimbRegion(const SplineBasis& basis, const LimbCurves& c) {
+  const Eigen::MatrixXd x0 = basis.B * c.control[0], x1 = basis.B * c.control[1];
+  const double across[] = {-0.2, 0.0, 0.25, 0.5, 0.75, 1.0, 1.2};
+  Eigen::MatrixXd pts(x0.rows() * 7, 2);
+  int n = 0;
+  for (int s = 0; s < x0.rows(); ++s)
+    for (double u : across) pts.row(n++) = x0.row(s) + u * (x1.row(s) - x0.row(s));
+  return pts;
+}
+
+// Similarities carrying `region` (sampled in keyframe `from`) to each frame
+// from `from` towards `to` (inclusive), each fitted from the previous one or
+// its constant-velocity extrapolation, whichever fits better to start with.
+std::vector<Similarity> Propagate(const RegionTemplate& region,
+                                  const std::vector<const FrameFeatures*>& frames, int from,
+                                  int to) {
+  const int step = to >= from ? 1 : -1;
+  std::vector<Similarity> out(frames.size());
+  Similarity prev, prev2;
+  prev.center = prev2.center = region.center;
+  out[from] = prev;
+  for (int f = from + step; f != to + step; f += step) {
+    Similarity pred = prev;
+    pred.a = 2 * prev.a - prev2.a;
+    pred.b = 2 * prev.b - prev2.b;
+    pred.t = 2 * prev.t - prev2.t;
+    const Similarity& init =
+        SimilarityError(region, *frames[f], pred) < SimilarityError(region, *frames[f], prev) ? pred
+                                                                                              : prev;
+    prev2 = prev;
+    prev = FitSimilarity(region, *frames[f], init);
+    out[f] = prev;
+  }
+  return out;
+}
+
+class ContourTracker : public Tracker {
+ public:
+  explicit ContourTracker(const ContourOptions& options)
+      : options_(options),
+        basis_(MakeCatmullRomBasis(options.control_points, options.samples)) {}
+
+  std::string_view name() const override { return "contour"; }
+
+  absl::StatusOr<TrackResult> Track(const Clip& clip, const Annotations& annotations,
+                                    const TrackProgress& progress) const override;
+
+ private:
+  absl::StatusOr<KeyState> MakeKeyState(const Clip& clip, const Keyframe& key,
+                                        const FrameFeatures& features) const;
+
+  ContourOptions options_;
+  SplineBasis basis_;
+};
+
+absl::StatusOr<KeyState> ContourTracker::MakeKeyState(const Clip& clip, const Keyframe& key,
+                                                      const FrameFeatures& features) const {
+  (void)features;
+  KeyState state;
+  state.frame = key.frame;
+  state.points = key.points;
+  const cv::Mat& frame = clip.frames[key.frame];
+  state.mask = ForegroundMask(frame, EstimateBackground(frame),
+                              options_.proposal.background_threshold);
+  for (int l = 0; l < kNumLimbs; ++l) {
+    const LimbBone& bone = LimbBones()[l];
+    if (!Finite(key.points, bone.proximal) || !Finite(key.points, bone.distal)) continue;
+    const Eigen::Vector2d a = Point(key.points, bone.proximal), b = Point(key.points, bone.distal);
+    if ((b - a).norm() < 2.0) continue;  // a collapsed bone has no outline to follow
+    KeyLimb limb;
+    const auto annotated = key.limbs.find(bone.name);
+    if (annotated != key.limbs.end()) {
+      limb.curves = CurvesFromOutline(annotated->second, a, b, basis_);
+    } else {
+      absl::StatusOr<LimbCurves> proposed =
+          ProposeLimbCurves(frame, state.mask, a, b, basis_, options_.proposal);
+      if (!proposed.ok()) {
+        return absl::InvalidArgumentError(absl::StrFormat(
+            "keyframe at frame %d, limb %s: %s", key.frame, bone.name, proposed.status().message()));
+      }
+      limb.curves = *std::move(proposed);
+    }
+    limb.u = {0.0, 1.0, 0.0, 1.0};
+    if (annotated != key.limbs.end() && annotated->second.calibration) {
+      // Each calibration point on its nearest curve; proximal or distal by
+      // its parameter there.
+      const auto& cal = *annotated->second.calibration;
+      for (int i = 0; i < 4; ++i) {
+        const Eigen::Vector2d p = cal.row(i).transpose();
+        double best = std::numeric_limits<double>::infinity();
+        int best_curve = 0;
+        double best_u = 0;
+        for (int c = 0; c < 2; ++c) {
+          const double u = NearestParameter(basis_, limb.curves.control[c], p);
+          const double d = (CurvePoint(limb.curves.control[c], u) - p).norm();
+          if (d < best) {
+            best = d;
+            best_curve = c;
+            best_u = u;
+          }
+        }
+        limb.u[2 * best_curve + (best_u < 0.5 ? 0 : 1)] = best_u;
+      }
+    }
+    for (int e = 0; e < 2; ++e) {
+      const Eigen::Vector2d p1 = CurvePoint(limb.curves.control[0], limb.u[e]);
+      const Eigen::Vector2d p2 = CurvePoint(limb.curves.control[1], limb.u[2 + e]);
+      limb.weights[e] = SolveJointWeights(p1, p2, e == 0 ? a : b);
+    }
+    state.limbs[l] = std::move(limb);
+  }
+  return state;
+}
+
+// Accumulates estimates of each key point per frame.
+struct PointSums {
+  explicit PointSums(int n) : sum(n, Eigen::MatrixXd::Zero(kNumJoints, 2)),
+                              count(n, Eigen::VectorXd::Zero(kNumJoints)),
+                              spread(n, Eigen::VectorXd::Zero(kNumJoints)) {}
+  void Add(int f, int j, const Eigen::Vector2d& p, double fb_distance) {
+    if (!p.allFinite()) return;
+    sum[f].row(j) += p.transpose();
+    count[f](j) += 1;
+    spread[f](j) = std::max(spread[f](j), fb_distance);
+  }
+  std::vector<Eigen::MatrixXd> sum;
+  std::vector<Eigen::VectorXd> count, spread;
+};
+
+absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annotations& annotations,
+                                                  const TrackProgress& progress) const {
+  if (absl::Status s = ValidateClip(clip); !s.ok()) return s;
+  const int n = static_cast<int>(clip.frames.size());
+  if (absl::Status s = ValidateAnnotations(annotations, n); !s.ok()) return s;
+  if (annotations.keyframes.empty()) {
+    return absl::InvalidArgumentError("annotations.keyframes: the contour tracker needs at least one");
+  }
+  std::string why;
+  if (!options_.IsValid(&why)) return absl::InvalidArgumentError("ContourOptions: " + why);
+
+  // Character height from the keyframes (for confidences).
+  double height = 0;
+  for (const Keyframe& k : annotations.keyframes) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (int j = 0; j < kNumJoints; ++j) {
+      if (!Finite(k.points, j)) continue;
+      lo = std::min(lo, k.points(j, 1));
+      hi = std::max(hi, k.points(j, 1));
+    }
+    if (hi > lo) height = std::max(height, hi - lo);
+  }
+  if (height <= 0) height = 0.5 * clip.frames[0].rows;
+
+  // Features on demand, dropped once no later interval needs them.
+  std::vector<std::unique_ptr<FrameFeatures>> features(n);
+  auto ensure = [&](int lo, int hi) {
+    std::vector<int> todo;
+    for (int f = lo; f <= hi; ++f)
+      if (!features[f]) todo.push_back(f);
+    ParallelFor(static_cast<int>(todo.size()), options_.threads, [&](int i) {
+      features[todo[i]] = std::make_unique<FrameFeatures>(ComputeFeatures(clip.frames[todo[i]]));
+    });
+  };
+  std::vector<const FrameFeatures*> view(n, nullptr);
+  auto refresh_view = [&] {
+    for (int f = 0; f < n; ++f) view[f] = features[f].get();
+  };
+
+  TrackResult result;
+  result.sequence.Resize(n);
+  result.sequence.fps = clip.fps;
+  result.sequence.space = CoordinateSpace::kImage;
+  result.sequence.unit = "px";
+  result.sequence.image_width = clip.frames[0].cols;
+  result.sequence.image_height = clip.frames[0].rows;
+  result.curves.assign(n, std::vector<Eigen::MatrixXd>(2 * kNumLimbs, Eigen::MatrixXd(0, 2)));
+  PointSums sums(n);
+
+  const int nk = static_cast<int>(annotations.keyframes.size());
+  std::vector<KeyState> keys;
+  for (const Keyframe& k : annotations.keyframes) {
+    ensure(k.frame, k.frame);
+    absl::StatusOr<KeyState> state = MakeKeyState(clip, k, *features[k.frame]);
+    if (!state.ok()) return state.status();
+    keys.push_back(*std::move(state));
+  }
+
+  // Segments: (from key, to key); a missing side (-1) means a one-sided
+  // propagation before the first or after the last keyframe.
+  struct Segment {
+    int a, b;  // key indices or -1
+    int lo, hi;  // frames
+  };
+  std::vector<Segment> segments;
+  if (keys.front().frame > 0) segments.push_back({-1, 0, 0, keys.front().frame});
+  for (int i = 0; i + 1 < nk; ++i) segments.push_back({i, i + 1, keys[i].frame, keys[i + 1].frame});
+  if (keys.back().frame < n - 1) segments.push_back({nk - 1, -1, keys.back().frame, n - 1});
+
+  for (const Segment& seg : segments) {
+    ensure(seg.lo, seg.hi);
+    refresh_view();
+    const int T = seg.hi - seg.lo;
+    std::vector<const FrameFeatures*> frames(view.begin() + seg.lo, view.begin() + seg.hi + 1);
+    const KeyState* ka = seg.a >= 0 ? &keys[seg.a] : nullptr;
+    const KeyState* kb = seg.b >= 0 ? &keys[seg.b] : nullptr;
+    std::mutex mu;
+    // Tasks: the limbs, then the torso and head regions.
+    ParallelFor(kNumLimbs + 2, options_.threads, [&](int task) {
+      if (task < kNumLimbs) {
+        const int l = task;
+        const KeyLimb* la = ka && ka->limbs[l] ? &*ka->limbs[l] : nullptr;
+        const KeyLimb* lb = kb && kb->limbs[l] ? &*kb->limbs[l] : nullptr;
+        if (!la && !lb) return;
+        std::vector<LimbCurves> fwd(T + 1), bwd(T + 1);
+        if (la) {
+          const RegionTemplate r = MakeTemplate(*frames[0], LimbRegion(basis_, la->curves));
+          const std::vector<Similarity> s = Propagate(r, frames, 0, T);
+          for (int f = 0; f <= T; ++f) fwd[f] = Transform(la->curves, s[f]);
+        }
+        if (lb) {
+          const RegionTemplate r = MakeTemplate(*frames[T], LimbRegion(basis_, lb->curves));
+          const std::vector<Similarity> s = Propagate(r, frames, T, 0);
+          for (int f = 0; f <= T; ++f) bwd[f] = Transform(lb->curves, s[f]);
+        }
+        std::vector<LimbCurves> solved(T + 1);
+        std::vector<std::array<double, 2>> spread(T + 1, {0.0, 0.0});
+        if (la && lb) {
+          IntervalProblem problem;
+          problem.basis = &basis_;
+          problem.frames = frames;
+          problem.curves.resize(T + 1);
+          for (int f = 0; f <= T; ++f) {
+            const double tau = static_cast<double>(f) / T;
+            problem.curves[f] = Blend(fwd[f], bwd[f], tau);
+            const auto jf = LimbJoints(*la, fwd[f]), jb = LimbJoints(*lb, bwd[f]);
+            spread[f] = {(jf[0] - jb[0]).norm(), (jf[1] - jb[1]).norm()};
+          }
+          problem.curves[0] = la->curves;
+          problem.curves[T] = lb->curves;
+          SolveInterval(options_.energy, &problem);
+          solved = std::move(problem.curves);
+        } else {
+          solved = la ? fwd : bwd;
+        }
+        std::lock_guard<std::mutex> lock(mu);
+        const LimbBone& bone = LimbBones()[l];
+        for (int f = 0; f <= T; ++f) {
+          const int frame = seg.lo + f;
+          for (int c = 0; c < 2; ++c) result.curves[frame][2 * l + c] = basis_.B * solved[f].control[c];
+          const double tau = static_cast<double>(f) / T;
+          std::array<Eigen::Vector2d, 2> joints;
+          if (la && lb) {
+            const auto ja = LimbJoints(*la, solved[f]), jb = LimbJoints(*lb, solved[f]);
+            for (int e = 0; e < 2; ++e) joints[e] = (1 - tau) * ja[e] + tau * jb[e];
+          } else {
+            joints = LimbJoints(la ? *la : *lb, solved[f]);
+          }
+          sums.Add(frame, bone.proximal, joints[0], spread[f][0]);
+          sums.Add(frame, bone.distal, joints[1], spread[f][1]);
+        }
+        return;
+      }
+      // Torso (task kNumLimbs) or head (kNumLimbs + 1).
+      const bool head = task == kNumLimbs + 1;
+      std::vector<int> joints;
+      if (head) {
+        joints = {Index(Joint::kHead)};
+      } else {
+        joints.assign(std::begin(kTorsoJoints), std::end(kTorsoJoints));
+      }
+      auto region_of = [&](const KeyState& k) -> std::optional<RegionTemplate> {
+        std::vector<int> chain = head ? std::vector<int>{Index(Joint::kNeck), Index(Joint::kHead)}
+                                      : joints;
+        Eigen::MatrixXd poly(0, 2);
+        for (int j : chain) {
+          if (!Finite(k.points, j)) continue;
+          poly.conservativeResize(poly.rows() + 1, 2);
+          poly.row(poly.rows() - 1) = k.points.row(j);
+        }
+        if (poly.rows() < 2) return std::nullopt;
+        double length = 0;
+        for (int i = 0; i + 1 < poly.rows(); ++i) length += (poly.row(i + 1) - poly.row(i)).norm();
+        const double radius = std::max(4.0, head ? 0.6 * length : 0.25 * length);
+        const Eigen::MatrixXd pts = RegionAround(k.mask, poly, radius, 3);
+        if (pts.rows() < 8) return std::nullopt;
+        return MakeTemplate(*view[k.frame], pts);
+      };
+      std::vector<std::vector<Eigen::Vector2d>> est_a(T + 1), est_b(T + 1);
+      std::optional<RegionTemplate> ra = ka ? region_of(*ka) : std::nullopt;
+      std::optional<RegionTemplate> rb = kb ? region_of(*kb) : std::nullopt;
+      std::vector<Similarity> sa, sb;
+      if (ra) sa = Propagate(*ra, frames, 0, T);
+      if (rb) sb = Propagate(*rb, frames, T, 0);
+      std::lock_guard<std::mutex> lock(mu);
+      for (int f = 0; f <= T; ++f) {
+        const double tau = T > 0 ? static_cast<double>(f) / T : 0.0;
+        for (int j : joints) {
+          const bool has_a = ra && Finite(ka->points, j), has_b = rb && Finite(kb->points, j);
+          if (!has_a && !has_b) continue;
+          const Eigen::Vector2d pa = has_a ? sa[f].Apply(Point(ka->points, j)) : Eigen::Vector2d();
+          const Eigen::Vector2d pb = has_b ? sb[f].Apply(Point(kb->points, j)) : Eigen::Vector2d();
+          if (has_a && has_b) {
+            sums.Add(seg.lo + f, j, (1 - tau) * pa + tau * pb, (pa - pb).norm());
+          } else {
+            sums.Add(seg.lo + f, j, has_a ? pa : pb, 0.0);
+          }
+        }
+      }
+    });
+    // A frame shared by two segments (a keyframe) is summed twice; that is
+    // an average of equal-weight estimates, and annotated points override it.
+    for (int f = 0; f < seg.lo; ++f) features[f].reset();
+    if (progress && !progress(seg.hi + 1, n, "contour")) {
+      return absl::CancelledError("contour tracking cancelled");
+    }
+  }
+
+  const double scale = 0.05 * height;
+  for (int f = 0; f < n; ++f) {
+    for (int j = 0; j < kNumJoints; ++j) {
+      if (sums.count[f](j) == 0) continue;
+      const Eigen::Vector2d p = sums.sum[f].row(j).transpose() / sums.count[f](j);
+      result.sequence.set(f, j, p);
+      const double d = sums.spread[f](j) / scale;
+      result.sequence.confidence(f, j) = std::max(0.05, 1.0 / (1.0 + d * d));
+    }
+  }
+  for (const KeyState& k : keys) {
+    for (int j = 0; j < kNumJoints; ++j) {
+      if (!Finite(k.points, j)) continue;
+      result.sequence.set(k.frame, j, Point(k.points, j));
+      result.sequence.confidence(k.frame, j) = 1.0;
+    }
+  }
+  return result;
+}
+
+}  // namespace
+
+bool ContourOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (control_points < 3 || control_points > 32) return fail("control_points must be in [3, 32]");
+  if (samples < control_points) return fail("samples must be >= control_points");
+  if (threads < 1) return fail("threads must be >= 1");
+  const EnergyOptions& e = energy;
+  for (double w : {e.shape_weight, e.keyframe_shape_weight, e.edge_weight, e.appearance_weight,
+                   e.sketch_weight, e.color_weight}) {
+    if (!(w >= 0) || !std::isfinite(w)) return fail("energy weights must be finite and >= 0");
+  }
+  if (e.max_iterations < 0) return fail("energy.max_iterations must be >= 0");
+  if (proposal.stations < 2) return fail("proposal.stations must be >= 2");
+  if (!(proposal.start >= 0 && proposal.start < proposal.end && proposal.end <= 1)) {
+    return fail("proposal.start and end must satisfy 0 <= start < end <= 1");
+  }
+  return true;
+}
+
+std::unique_ptr<Tracker> MakeContourTracker(const ContourOptions& options) {
+  return std::make_unique<ContourTracker>(options);
+}
+
+}  // namespace toonstyle::tracking

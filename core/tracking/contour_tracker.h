@@ -1,0 +1,62 @@
+// The paper's contour tracker (issue 9; Liang, Xiao & Zhuang 2012 Section
+// 3, on Agarwala et al. 2004): limb outline curves tracked between
+// keyframes, key points from the curves (Eq. 2-3).
+//
+// Per keyframe and limb (the eight limb bones of contour_limb.h):
+//   - curves: the annotation's outlines, else proposed from the frame
+//     (ProposeLimbCurves: foreground against the border's colour, walks
+//     across the bone to the limb's edges, a spline fit);
+//   - calibration points: the annotation's four points put on the curves
+//     (each on its nearest curve, proximal / distal by position), else the
+//     curve ends;
+//   - Eq. 2-3 weights of the limb's two joints (contour_keypoints.h).
+// Per interval between consecutive keyframes, all frames together:
+//   1. initial guess: the limb region (between its curves) of each keyframe
+//      followed by a similarity fit frame by frame, forward from the first
+//      and backward from the last keyframe; the two proposals blended by
+//      time (1 - tau, tau);
+//   2. Levenberg-Marquardt on the interval's energy (contour_energy.h);
+//   3. joints by Eq. 2-3 with the weights blended between the keyframes
+//      (a joint on two limbs, e.g. the elbow, averages both);
+//   4. pelvis, spine, thorax and neck by a similarity fit of the torso
+//      region (foreground within a quarter torso length of the pelvis-spine-
+//      thorax-neck chain), the head by one of the head region (around the
+//      neck-head segment), forward and backward, blended by time.
+// Frames before the first or after the last keyframe get the one-sided
+// propagation of step 1 (no solve: nothing fixes the other end).
+// Confidence of a tracked point: 1 / (1 + (d / (0.05 h))^2) with d the
+// distance of its forward and backward estimates (before the solve, so it
+// measures how well the two keyframes agree) and h the character's height
+// (the keyframes' key point extent); at least 0.05. Annotated points at
+// keyframes are returned as given, confidence 1.
+//
+// Output: kImage points (no Eq. 4 unification: that is done downstream by
+// core/skeleton/unify.h); TrackResult::curves per frame holds 16 polylines,
+// curve c of limb i at index 2 i + c (num_samples by 2, 0 by 2 where the
+// limb was not tracked).
+//
+// Thread-safety: the tracker is immutable; Track may run concurrently.
+#pragma once
+
+#include <memory>
+
+#include "core/tracking/contour_energy.h"
+#include "core/tracking/contour_limb.h"
+#include "core/tracking/tracker.h"
+
+namespace toonstyle::tracking {
+
+struct ContourOptions {
+  int control_points = 5;   // per curve
+  int samples = 16;         // per curve, for the energy and the overlays
+  EnergyOptions energy;     // weights, Eq. 1 and color penalty switches
+  ProposalOptions proposal; // curves at keyframes without outlines
+  int threads = 2;          // limbs solved in parallel (1 = sequential)
+
+  // Empty when valid; else names the field.
+  bool IsValid(std::string* error) const;
+};
+
+std::unique_ptr<Tracker> MakeContourTracker(const ContourOptions& options = {});
+
+}  // namespace toonstyle::tracking
