@@ -5,6 +5,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "core/tracking/contour_tracker.h"
 #include "core/tracking/interpolate_tracker.h"
 #include "core/tracking/lk_tracker.h"
 
@@ -21,6 +22,7 @@ const std::vector<Entry>& Registry() {
   static const auto* entries = new std::vector<Entry>{
       {"interpolate", [] { return std::unique_ptr<Tracker>(new InterpolateTracker()); }},
       {"lk", [] { return std::unique_ptr<Tracker>(new LkTracker()); }},
+      {"contour", [] { return MakeContourTracker(); }},
   };
   return *entries;
 }
