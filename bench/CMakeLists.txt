@@ -38,3 +38,11 @@ target_link_libraries(render_bench PRIVATE toonstyle_renderer_lib toonstyle::io 
   toonstyle::warnings)
 target_compile_definitions(render_bench PRIVATE
   TOONSTYLE_DEFAULT_SHARED_DIR="${TOONSTYLE_DEFAULT_SHARED_DIR}")
+
+# toonstyle-track-eval: the trackers on the ground-truth clips with keyframes
+# every N frames (evaluation.md "Feature extraction", issue 9): error, frames
+# to fix, fps, the Eq. 1 / color penalty ablation, plots.
+add_executable(toonstyle-track-eval track_eval.cc)
+target_link_libraries(toonstyle-track-eval PRIVATE toonstyle::tracking toonstyle::io toonstyle::plot
+  absl::flags absl::flags_parse absl::strings absl::str_format toonstyle::warnings)
+target_compile_options(toonstyle-track-eval PRIVATE -O3)
