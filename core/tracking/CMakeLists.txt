@@ -2,7 +2,7 @@
 # per frame (issue 9): the annotations and their JSON format, the tracker
 # registry, the interpolate and Lucas-Kanade baselines, the contour tracker.
 toonstyle_add_library(tracking
-  SOURCES annotations.cc tracker.cc interpolate_tracker.cc lk_tracker.cc
+  SOURCES annotations.cc tracker.cc interpolate_tracker.cc lk_tracker.cc video_clip.cc overlay.cc
     contour_spline.cc contour_image.cc contour_limb.cc contour_energy.cc contour_keypoints.cc
     contour_tracker.cc
   PUBLIC_DEPS toonstyle::skeleton Eigen3::Eigen absl::status absl::statusor ${OpenCV_LIBS}

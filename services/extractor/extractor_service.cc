@@ -40,29 +40,48 @@ grpc::Status ExtractorService::ExtractClip(
       return ToGrpcStatus(st);
     }
   }
-  auto progress = [&](int done, int total) {
+  // Progress as the core reports it (its stage names); at most one message
+  // per frame and stage, so a slow client does not stall on many.
+  int last_done = -1;
+  std::string last_stage;
+  auto progress = [&](int done, int total, std::string_view stage) {
     if (!CheckAlive(context, "tracking").ok()) return false;
+    if (done == last_done && stage == last_stage) return true;
+    last_done = done;
+    last_stage = std::string(stage);
     v1::ExtractProgress p;
     p.set_frames_done(done);
     p.set_frames_total(total);
-    p.set_stage("tracking");
+    p.set_stage(std::string(stage));
     return stream->Write(p);
   };
-  auto seq = extraction.Finish(progress);
-  if (!seq.ok()) {
-    logger_->debug("event=extract_failed message=\"{}\"", std::string(seq.status().message()));
-    return ToGrpcStatus(seq.status());
+  auto result = extraction.Finish(progress);
+  if (!result.ok()) {
+    logger_->debug("event=extract_failed message=\"{}\"", std::string(result.status().message()));
+    if (auto st = CheckAlive(context, "tracking"); !st.ok()) return ToGrpcStatus(st);
+    return ToGrpcStatus(result.status());
   }
+  const SkeletonSequence& seq = result->sequence;
   v1::ExtractProgress last;
-  last.set_frames_done(seq->num_frames());
-  last.set_frames_total(seq->num_frames());
+  last.set_frames_done(seq.num_frames());
+  last.set_frames_total(seq.num_frames());
   last.set_stage("done");
-  ToProto(*seq, last.mutable_sequence());
+  ToProto(seq, last.mutable_sequence());
+  for (const auto& frame : result->curves) {
+    v1::FrameCurves* fc = last.add_curves();
+    for (const Eigen::MatrixXd& c : frame) {
+      v1::Polyline* line = fc->add_curves();
+      for (int i = 0; i < c.rows(); ++i) {
+        line->add_xy(c(i, 0));
+        line->add_xy(c(i, 1));
+      }
+    }
+  }
   if (!stream->Write(last)) {
     return grpc::Status(grpc::StatusCode::CANCELLED, "client went away");
   }
-  logger_->info("event=extracted tracker={} frames={}",
-                extraction.header().tracker(), seq->num_frames());
+  logger_->info("event=extracted tracker={} frames={} bytes={}", extraction.header().tracker(),
+                seq.num_frames(), extraction.bytes_received());
   return grpc::Status::OK;
 }
 

@@ -1,4 +1,5 @@
-// services/extractor: interpolate tracker, clip protocol, format inference.
+// services/extractor: clip protocol (frames), format inference. The trackers
+// are tested in tests/unit/tracking, video upload in extract_clip_test.cc.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -9,7 +10,6 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "services/extractor/clip_extraction.h"
-#include "services/extractor/interpolate_tracker.h"
 #include "services/extractor/motion_import.h"
 #include "tests/support/shared_data.h"
 
@@ -17,74 +17,6 @@ namespace toonstyle::service {
 namespace {
 
 using ::testing::HasSubstr;
-
-Eigen::RowVectorXd Row(double v) {
-  return Eigen::RowVectorXd::Constant(kFeatureDim, v);
-}
-
-TEST(InterpolateTracker, LinearBetweenKeyframesAndHeldOutside) {
-  KeyframeMap keys;
-  keys[2] = Row(10.0);
-  keys[6] = Row(30.0);
-  auto seq = InterpolateKeyframes(keys, 9);
-  ASSERT_TRUE(seq.ok()) << seq.status();
-  ASSERT_EQ(seq->num_frames(), 9);
-  EXPECT_DOUBLE_EQ(seq->points(0, 0), 10.0);  // held before the first
-  EXPECT_DOUBLE_EQ(seq->points(2, 5), 10.0);
-  EXPECT_DOUBLE_EQ(seq->points(4, 7), 20.0);  // halfway
-  EXPECT_DOUBLE_EQ(seq->points(5, 33), 25.0);
-  EXPECT_DOUBLE_EQ(seq->points(8, 0), 30.0);  // held after the last
-  EXPECT_EQ(seq->confidence(4, 3), 1.0);
-  EXPECT_EQ(seq->space, CoordinateSpace::kImage);
-}
-
-TEST(InterpolateTracker, JointMissingInAKeyframeSkipsThatKeyframe) {
-  const double nan = std::nan("");
-  KeyframeMap keys;
-  keys[0] = Row(0.0);
-  keys[5] = Row(50.0);
-  keys[5](2 * 13) = nan;  // l_wrist unknown at frame 5
-  keys[5](2 * 13 + 1) = nan;
-  keys[10] = Row(100.0);
-  keys[12] = Row(nan);
-  auto seq = InterpolateKeyframes(keys, 13);
-  ASSERT_TRUE(seq.ok()) << seq.status();
-  EXPECT_DOUBLE_EQ(seq->points(5, 2 * 13), 50.0);  // 0 -> 100 over 0..10
-  EXPECT_DOUBLE_EQ(seq->points(5, 0), 50.0);
-  EXPECT_DOUBLE_EQ(seq->points(12, 0), 100.0);     // key 12 is all NaN: held
-}
-
-TEST(InterpolateTracker, JointNeverAnnotatedStaysMissing) {
-  KeyframeMap keys;
-  keys[1] = Row(3.0);
-  keys[1](2 * 16) = std::nan("");
-  keys[1](2 * 16 + 1) = std::nan("");
-  auto seq = InterpolateKeyframes(keys, 4);
-  ASSERT_TRUE(seq.ok());
-  EXPECT_TRUE(std::isnan(seq->points(2, 2 * 16)));
-  EXPECT_EQ(seq->confidence(2, 16), 0.0);
-  EXPECT_DOUBLE_EQ(seq->points(3, 0), 3.0);
-}
-
-TEST(InterpolateTracker, RejectsBadKeysAndHonoursCancel) {
-  KeyframeMap none;
-  EXPECT_EQ(InterpolateKeyframes(none, 5).status().code(),
-            absl::StatusCode::kInvalidArgument);
-  KeyframeMap late;
-  late[5] = Row(1.0);
-  EXPECT_THAT(std::string(InterpolateKeyframes(late, 5).status().message()),
-              HasSubstr("keyframe 5"));
-  KeyframeMap ok;
-  ok[0] = Row(1.0);
-  int calls = 0;
-  auto cancelled = InterpolateKeyframes(ok, 100, [&](int done, int total) {
-    ++calls;
-    EXPECT_EQ(total, 100);
-    return done < 3;
-  });
-  EXPECT_EQ(cancelled.status().code(), absl::StatusCode::kCancelled);
-  EXPECT_EQ(calls, 3);
-}
 
 v1::ClipChunk HeaderChunk(const std::string& tracker = "") {
   v1::ClipChunk c;
@@ -118,8 +50,12 @@ TEST(ClipExtraction, FullStreamYieldsLabelledImageSequence) {
   for (int i = 0; i < 5; ++i) ASSERT_TRUE(x.Accept(FrameChunk(32, 24)).ok());
   ASSERT_TRUE(x.Accept(KeyChunk(4, 8.0)).ok());
   int progress_calls = 0;
-  auto seq = x.Finish([&](int, int) { return ++progress_calls > 0; });
-  ASSERT_TRUE(seq.ok()) << seq.status();
+  auto result = x.Finish([&](int, int, std::string_view stage) {
+    EXPECT_EQ(stage, "interpolate");
+    return ++progress_calls > 0;
+  });
+  ASSERT_TRUE(result.ok()) << result.status();
+  const SkeletonSequence* seq = &result->sequence;
   EXPECT_EQ(progress_calls, 5);
   EXPECT_EQ(seq->num_frames(), 5);
   EXPECT_EQ(seq->character, "nezha");
@@ -137,9 +73,10 @@ TEST(ClipExtraction, ProtocolViolationsAreInvalidArgument) {
               HasSubstr("header"));
 
   ClipExtraction bad_tracker;
-  const auto st = bad_tracker.Accept(HeaderChunk("contour"));
+  const auto st = bad_tracker.Accept(HeaderChunk("optical"));
   EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_THAT(std::string(st.message()), HasSubstr("interpolate"));
+  EXPECT_THAT(std::string(st.message()), HasSubstr("header.tracker"));
+  EXPECT_THAT(std::string(st.message()), HasSubstr("interpolate, lk"));
 
   ClipExtraction frames;
   ASSERT_TRUE(frames.Accept(HeaderChunk()).ok());
@@ -154,7 +91,7 @@ TEST(ClipExtraction, ProtocolViolationsAreInvalidArgument) {
   EXPECT_THAT(std::string(frames.Accept(short_key).message()), HasSubstr("34"));
   ASSERT_TRUE(frames.Accept(KeyChunk(9, 1.0)).ok());  // range checked at end
   EXPECT_THAT(std::string(frames.Finish(nullptr).status().message()),
-              HasSubstr("keyframe 9"));
+              HasSubstr("keyframes[0].frame: 9 is outside the clip's frames [0, 1)"));
 }
 
 TEST(ClipExtraction, HeaderSizeMustMatchFrames) {
