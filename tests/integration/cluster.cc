@@ -85,6 +85,7 @@ ServiceCluster::~ServiceCluster() {
 bool ServiceCluster::Start(std::string* error, double timeout_s) {
   for (auto& p : procs_) {
     const auto port_file = work_ / (p.name + ".port");
+    std::filesystem::remove(port_file);  // a restart must not read the old port
     p.log = work_ / (p.name + ".log");
     std::vector<std::string> argv = {p.binary, "--address=127.0.0.1:0",
                                      "--port_file=" + port_file.string(),
@@ -93,6 +94,8 @@ bool ServiceCluster::Start(std::string* error, double timeout_s) {
       argv.push_back("--data_dir=" + data_dir().string());
       argv.push_back("--training_threads=2");
     }
+    // The renderer's character store lives beside the model repository.
+    if (p.name == "renderer") argv.push_back("--data_dir=" + data_dir().string());
     p.pid = Spawn(argv, {}, p.log);
   }
   const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);

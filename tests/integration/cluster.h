@@ -32,8 +32,8 @@ class ServiceCluster {
   explicit ServiceCluster(std::filesystem::path work);
   ~ServiceCluster();  // kills whatever still runs
 
-  // Starts every service; false (with *error) if one fails to come up
-  // within `timeout_s`.
+  // Starts every service (again after Stop: the data stays); false (with
+  // *error) if one fails to come up within `timeout_s`.
   bool Start(std::string* error, double timeout_s = 60);
   // SIGTERM to each, waits up to `timeout_s`; returns name -> exit code
   // (-1 when it had to be killed).

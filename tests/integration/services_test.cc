@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 #include <set>
 #include <thread>
@@ -148,6 +149,46 @@ TEST(ServicesEndToEnd, BandaiClipsFlowThroughTheCli) {
                     "--from", styles[0], "--to", styles[1], "-o", out.string()});
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("no-such-model"), std::string::npos) << r.output;
+  for (const char* s : {"extractor", "model", "renderer"}) EXPECT_TRUE(cluster.Alive(s)) << s;
+  ExpectCleanStop(cluster);
+}
+
+// A drawn character stored once, used by name from a BVH (imported with its
+// depth) to GIF and RGBA PNG frames with depth and bend keys, surviving a
+// restart of the services; deleted, it is NOT_FOUND by name.
+TEST(ServicesEndToEnd, StoredDrawnCharacterRendersABvhThroughTheCli) {
+  const std::string character = TOONSTYLE_SHARED_FILE("data/animated_drawings/characters/char4");
+  const std::string motion = TOONSTYLE_SHARED_FILE("data/animated_drawings/bvh/jumping_jacks.bvh");
+  ServiceCluster cluster(WorkDir("characters"));
+  std::string error;
+  ASSERT_TRUE(cluster.Start(&error)) << error;
+  auto r = Cli(cluster, {"character", "put", "hero", character});
+  ASSERT_EQ(r.exit_code, 0) << r.output << cluster.Logs("renderer");
+  r = Cli(cluster, {"character", "list"});
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("hero"), std::string::npos) << r.output;
+
+  // Restarted: the store is on disk.
+  cluster.Stop();
+  ASSERT_TRUE(cluster.Start(&error)) << error;
+  const fs::path gif = cluster.work() / "hero.gif";
+  r = Cli(cluster, {"render", motion, "--stored", "hero", "--width", "160", "--height", "160", "--depth",
+                    "10:40:l_forearm,l_upper_arm,torso", "--bend", "0:r_forearm:0.5,0.2", "-o", gif.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.output << cluster.Logs("renderer") << cluster.Logs("extractor");
+  EXPECT_EQ(CountVideoFrames(gif), 125);  // jumping_jacks.bvh has 125 frames
+  const fs::path frames = cluster.work() / "frames/";
+  r = Cli(cluster, {"render", motion, "--stored", "hero", "--width", "120", "--height", "120", "--transparent",
+                    "-o", frames.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.output << cluster.Logs("renderer");
+  const cv::Mat png = cv::imread((frames / "frame_00000.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(png.channels(), 4);
+  EXPECT_EQ(png.at<cv::Vec4b>(0, 0)[3], 0);  // background is transparent
+
+  r = Cli(cluster, {"character", "delete", "hero"});
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = Cli(cluster, {"render", motion, "--stored", "hero", "-o", gif.string()});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("hero"), std::string::npos) << r.output;
   for (const char* s : {"extractor", "model", "renderer"}) EXPECT_TRUE(cluster.Alive(s)) << s;
   ExpectCleanStop(cluster);
 }
