@@ -3,6 +3,7 @@ toonstyle_add_test(toonstyle_services_test
     common_test.cc
     server_test.cc
     extractor_test.cc
+    extract_clip_test.cc
     renderer_test.cc
     render_formats_test.cc
     renderer_characters_test.cc
