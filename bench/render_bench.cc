@@ -84,12 +84,15 @@ int main(int argc, char** argv) {
               absl::GetFlag(FLAGS_width), absl::GetFlag(FLAGS_height));
 
   // toonstyle: the Render RPC's work, request to MP4 bytes.
+  for (int workers : {1, 2}) {
+  service::RenderLimits limits;
+  limits.draw_workers = workers;
   std::vector<double> times;
   size_t bytes = 0;
   for (int r = 0; r < std::max(1, absl::GetFlag(FLAGS_runs)); ++r) {
     size_t got = 0;
     const auto t0 = Clock::now();
-    absl::Status st = service::RunRender(request, service::RenderLimits{}, [&](const v1::RenderChunk& chunk) {
+    absl::Status st = service::RunRender(request, limits, [&](const v1::RenderChunk& chunk) {
       got += chunk.data().size();
       return true;
     }, nullptr);
@@ -99,8 +102,11 @@ int main(int argc, char** argv) {
   }
   std::vector<double> sorted = times;
   std::sort(sorted.begin(), sorted.end());
-  std::printf("toonstyle RunRender (request -> MP4, %zu bytes): best %.2f s, median %.2f s of %zu runs (target 3 s)\n",
-              bytes, sorted.front(), sorted[sorted.size() / 2], sorted.size());
+  std::printf("toonstyle RunRender (request -> MP4, %zu bytes), %d drawing thread(s)%s: best %.2f s, median %.2f s "
+              "of %zu runs (target 3 s)\n",
+              bytes, workers, workers == service::RenderLimits{}.draw_workers ? " (the default)" : "", sorted.front(),
+              sorted[sorted.size() / 2], sorted.size());
+  }
 
   // Stages alone, and the baseline.
   const auto t_setup = Clock::now();

@@ -356,7 +356,7 @@ absl::Status RunRender(const v1::RenderRequest& request,
     if (frame_error.ok()) frame_error = frame.status();
     return cv::Mat();  // the encoder stops at an empty frame
   };
-  raster::FramePrefetcher frames(total, draw, /*workers=*/1, /*depth=*/8);
+  raster::FramePrefetcher frames(total, draw, std::clamp(limits.draw_workers, 1, 8), /*depth=*/8);
   auto in_order = [&](int f) { return frames.Get(f); };
   // GIF: the palette's sample frames are drawn directly (out of order).
   auto mp4 = gif ? raster::EncodeGif(total, in_order, fps, progress, /*palette_samples=*/8, draw)

@@ -43,6 +43,8 @@ struct RenderLimits {
   int chunk_bytes = 1 << 20;
   // A progress message every this many frames while encoding an MP4.
   int progress_every = 1;
+  // Threads drawing MP4/GIF frames ahead of the encoder (1..8).
+  int draw_workers = 1;
 };
 
 // Writes one message; false when the client is gone (stops the render).
