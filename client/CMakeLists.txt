@@ -7,13 +7,14 @@ add_executable(toonstyle
   common.cc
   interrupt.cc
   cmd_dataset.cc
+  cmd_extract.cc
   cmd_train.cc
   cmd_models.cc
   cmd_render.cc
   cmd_character.cc
   cmd_demo.cc)
 target_link_libraries(toonstyle PRIVATE
-  toonstyle::proto toonstyle::skeleton toonstyle::sample
+  toonstyle::proto toonstyle::skeleton toonstyle::sample toonstyle::tracking toonstyle::raster
   toonstyle::service_common nlohmann_json::nlohmann_json Threads::Threads
   toonstyle::warnings toonstyle::sanitizers)
 target_include_directories(toonstyle PRIVATE ${PROJECT_SOURCE_DIR})

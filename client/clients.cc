@@ -82,6 +82,40 @@ absl::StatusOr<v1::ImportMotionResponse> ExtractorClient::ImportMotion(
   return response;
 }
 
+absl::StatusOr<v1::ExtractProgress> ExtractorClient::ExtractClip(
+    const std::function<bool(v1::ClipChunk*, absl::Status*)>& next_chunk,
+    const std::function<void(const v1::ExtractProgress&)>& on_progress, CancelHandle* cancel) {
+  grpc::ClientContext context;
+  SetDeadline(&context, timeout_s_);
+  if (cancel != nullptr) cancel->Bind(&context);
+  auto stream = stub_->ExtractClip(&context);
+  absl::Status local;
+  v1::ClipChunk chunk;
+  while (local.ok() && next_chunk(&chunk, &local)) {
+    if (!stream->Write(chunk)) break;  // the server ended the call: Finish says why
+    chunk.Clear();
+  }
+  if (!local.ok()) context.TryCancel();
+  stream->WritesDone();
+  v1::ExtractProgress p, last;
+  bool got = false;
+  while (stream->Read(&p)) {
+    if (on_progress) on_progress(p);
+    last = p;
+    got = true;
+  }
+  const grpc::Status status = stream->Finish();
+  if (cancel != nullptr) cancel->Unbind();
+  if (!local.ok()) return local;
+  if (cancel != nullptr && cancel->cancelled()) return absl::CancelledError("extraction cancelled");
+  if (auto st = CallStatus(status, "extractor", address_); !st.ok()) return st;
+  if (!got || !last.has_sequence()) {
+    return absl::InternalError(absl::StrCat("extractor at ", address_,
+                                            ": the call ended without a sequence"));
+  }
+  return last;
+}
+
 // --- Model service ---
 
 ModelClient::ModelClient(const std::string& address, double timeout_s)

@@ -50,6 +50,15 @@ class ExtractorClient {
   ExtractorClient(const std::string& address, double timeout_s);
   absl::StatusOr<v1::ImportMotionResponse> ImportMotion(
       const v1::ImportMotionRequest& request);
+  // Streams the chunks `next_chunk` fills (it returns false after the last,
+  // or sets *error to stop with that error), calling `on_progress` for every
+  // progress message; returns the last message (the sequence). The deadline
+  // is the client's timeout; `cancel` (may be null) cancels from another
+  // thread (then CancelledError).
+  absl::StatusOr<v1::ExtractProgress> ExtractClip(
+      const std::function<bool(v1::ClipChunk* chunk, absl::Status* error)>& next_chunk,
+      const std::function<void(const v1::ExtractProgress&)>& on_progress,
+      CancelHandle* cancel = nullptr);
 
  private:
   std::string address_;

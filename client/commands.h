@@ -21,6 +21,7 @@ namespace toonstyle::cli {
 using ArgList = std::vector<std::string>;
 
 int RunImport(const Endpoints& ep, const ArgList& args);
+int RunExtract(const Endpoints& ep, const ArgList& args);
 int RunDataset(const Endpoints& ep, const ArgList& args);
 int RunTrain(const Endpoints& ep, const ArgList& args);
 int RunJobs(const Endpoints& ep, const ArgList& args);

@@ -21,6 +21,7 @@ constexpr char kUsage[] =
     "                 [--timeout SECONDS] COMMAND [args...]\n"
     "commands (each has --help):\n"
     "  import FILE -o OUT.json      import a motion file via the extractor\n"
+    "  extract CLIP --annotations A.json -o OUT.json  track a cartoon clip\n"
     "  dataset create|add|list|show|delete\n"
     "  train --dataset D --model M  train an NNSF model, with progress\n"
     "  jobs list|show|watch|cancel\n"
@@ -91,7 +92,7 @@ int main(int argc, char** argv) {
   const std::string command = args[i];
   const ArgList rest(args.begin() + static_cast<long>(i) + 1, args.end());
   static const std::map<std::string, int (*)(const Endpoints&, const ArgList&)>
-      kCommands = {{"import", RunImport},       {"dataset", RunDataset},
+      kCommands = {{"import", RunImport},       {"extract", RunExtract},       {"dataset", RunDataset},
                    {"train", RunTrain},         {"jobs", RunJobs},
                    {"models", RunModels},       {"translate", RunTranslate},
                    {"encode", RunEncode},       {"render", RunRender},
