@@ -4,7 +4,6 @@
 #include "core/store/character_store.h"
 
 #include <fcntl.h>
-#include <openssl/evp.h>
 #include <stdio.h>  // renameat2
 #include <sys/stat.h>
 #include <unistd.h>
@@ -13,9 +12,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <ctime>
 #include <mutex>
-#include <random>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -73,34 +70,6 @@ class ScopedWorkDir {
   fs::path dir_;
 };
 
-std::string Sha256Hex(std::string_view bytes) {
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int len = 0;
-  EVP_Digest(bytes.data(), bytes.size(), digest, &len, EVP_sha256(), nullptr);
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out;
-  for (unsigned int i = 0; i < len; ++i) {
-    out.push_back(kHex[digest[i] >> 4]);
-    out.push_back(kHex[digest[i] & 0xf]);
-  }
-  return out;
-}
-
-std::string NowIso8601Utc() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
-// Fresh entropy per call, so fork()ed processes pick different names.
-std::string RandomHex() {
-  std::random_device rd;
-  const uint64_t r = (uint64_t{rd()} << 32) ^ rd();
-  return absl::StrCat(::getpid(), "-", absl::Hex(r, absl::kZeroPad16));
-}
 
 absl::Status DataLoss(std::string_view name, std::string_view what) {
   return absl::DataLossError(absl::StrCat("character '", Sv(name), "': ", Sv(what)));

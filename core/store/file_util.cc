@@ -6,8 +6,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <openssl/evp.h>
+
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
+#include <ctime>
+#include <random>
 
 #include "absl/strings/str_cat.h"
 #include "core/store/strings.h"
@@ -131,6 +136,34 @@ absl::StatusOr<std::vector<std::pair<std::string, bool>>> ListDir(
   }
   if (ec) return ErrnoStatus(ec.value(), "cannot list", dir);
   return out;
+}
+
+std::string Sha256Hex(std::string_view bytes) {
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  EVP_Digest(bytes.data(), bytes.size(), digest, &len, EVP_sha256(), nullptr);
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (unsigned int i = 0; i < len; ++i) {
+    out.push_back(kHex[digest[i] >> 4]);
+    out.push_back(kHex[digest[i] & 0xf]);
+  }
+  return out;
+}
+
+std::string NowIso8601Utc() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+std::string RandomHex() {
+  std::random_device rd;
+  const uint64_t r = (uint64_t{rd()} << 32) ^ rd();
+  return absl::StrCat(::getpid(), "-", absl::Hex(r, absl::kZeroPad16));
 }
 
 }  // namespace toonstyle::store

@@ -1,5 +1,6 @@
 // Small POSIX file helpers for durable writes (write + fsync) and whole-file
-// reads, shared by the .npy functions and the model repository.
+// reads, digests and temp names, shared by the .npy functions, the model
+// repository and the character store.
 //
 // Durability model: a file written with WriteFileSynced has its data on disk
 // when the call returns; a directory entry (create/rename) is on disk only
@@ -40,6 +41,17 @@ int RenameNoReplace(const std::filesystem::path& from,
 // Entries of `dir` as (name, is_directory); NotFound if `dir` is missing.
 absl::StatusOr<std::vector<std::pair<std::string, bool>>> ListDir(
     const std::filesystem::path& dir);
+
+// Lower-case hex SHA-256 of `bytes` (what meta.json and character.json record).
+std::string Sha256Hex(std::string_view bytes);
+
+// The current time as "YYYY-MM-DDTHH:MM:SSZ".
+std::string NowIso8601Utc();
+
+// "<pid>-<16 hex digits>" from fresh entropy per call (not a seeded engine:
+// a fork()ed child would inherit its parent's state and pick the same
+// names): temp directory names that concurrent writers never share.
+std::string RandomHex();
 
 // `errno` as a status with a message naming `what` and `path`.
 absl::Status ErrnoStatus(int err, std::string_view what,

@@ -3,15 +3,12 @@
 // at load time instead of producing a silently wrong model.
 #include "core/store/model_repository.h"
 
-#include <openssl/evp.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
-#include <ctime>
 #include <mutex>
-#include <random>
 #include <set>
 
 #include "absl/strings/str_cat.h"
@@ -41,35 +38,6 @@ std::set<fs::path>& InFlight() {  // guarded by InFlightMutex()
   return s;
 }
 
-std::string Sha256Hex(std::string_view bytes) {
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int len = 0;
-  EVP_Digest(bytes.data(), bytes.size(), digest, &len, EVP_sha256(), nullptr);
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out;
-  for (unsigned int i = 0; i < len; ++i) {
-    out.push_back(kHex[digest[i] >> 4]);
-    out.push_back(kHex[digest[i] & 0xf]);
-  }
-  return out;
-}
-
-std::string NowIso8601Utc() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
-// Fresh entropy per call (not a seeded engine): a fork()ed child would
-// otherwise inherit its parent's engine state and pick the same names.
-std::string RandomHex() {
-  std::random_device rd;
-  const uint64_t r = (uint64_t{rd()} << 32) ^ rd();
-  return absl::StrCat(::getpid(), "-", absl::Hex(r, absl::kZeroPad16));
-}
 
 // A committed version's directory name: digits, no leading zero, fits.
 bool ParseVersionName(std::string_view name, int64_t* v) {

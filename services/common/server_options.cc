@@ -159,4 +159,32 @@ std::string ServerUsage(absl::string_view binary, absl::string_view service,
       binary, default_port, AddressEnvVar(service));
 }
 
+bool TakeServiceFlag(std::vector<std::string>& args, const std::string& name, std::string* value) {
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a.rfind("--" + name + "=", 0) == 0) {
+      *value = a.substr(name.size() + 3);
+      args.erase(args.begin() + static_cast<long>(i));
+      return true;
+    }
+    if (a == "--" + name && i + 1 < args.size()) {
+      *value = args[i + 1];
+      args.erase(args.begin() + static_cast<long>(i), args.begin() + static_cast<long>(i) + 2);
+      return true;
+    }
+  }
+  return false;
+}
+
+absl::StatusOr<std::string> TakeDataDir(std::vector<std::string>& args, const EnvLookup& env) {
+  std::string dir = "toonstyle-data";
+  if (std::optional<std::string> e = env("TOONSTYLE_DATA_DIR"); e && !e->empty()) dir = *e;
+  std::string value;
+  if (TakeServiceFlag(args, "data_dir", &value)) {
+    if (value.empty()) return absl::InvalidArgumentError("--data_dir: empty path");
+    dir = value;
+  }
+  return dir;
+}
+
 }  // namespace toonstyle::service

@@ -69,4 +69,13 @@ std::string ServerUsage(absl::string_view binary, absl::string_view service,
 // The environment variable that sets a service's address.
 std::string AddressEnvVar(absl::string_view service);
 
+// Takes a service's own flag `--name=value` / `--name value` out of args
+// (what is left goes to ParseServerFlags); false when absent.
+bool TakeServiceFlag(std::vector<std::string>& args, const std::string& name, std::string* value);
+
+// The data directory of the model and renderer services: --data_dir (taken
+// out of args), else $TOONSTYLE_DATA_DIR, else ./toonstyle-data;
+// InvalidArgument for an empty --data_dir.
+absl::StatusOr<std::string> TakeDataDir(std::vector<std::string>& args, const EnvLookup& env = ProcessEnv());
+
 }  // namespace toonstyle::service

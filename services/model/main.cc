@@ -25,24 +25,6 @@ std::string Usage() {
          "  --training_threads=N   threads per training job (default 2)\n";
 }
 
-// Takes the model service's own flags out of args; the rest are common.
-bool TakeFlag(std::vector<std::string>& args, const std::string& name, std::string* value) {
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a.rfind("--" + name + "=", 0) == 0) {
-      *value = a.substr(name.size() + 3);
-      args.erase(args.begin() + static_cast<long>(i));
-      return true;
-    }
-    if (a == "--" + name && i + 1 < args.size()) {
-      *value = args[i + 1];
-      args.erase(args.begin() + static_cast<long>(i), args.begin() + static_cast<long>(i) + 2);
-      return true;
-    }
-  }
-  return false;
-}
-
 bool ParsePositive(const std::string& s, int* out) {
   char* end = nullptr;
   const long v = std::strtol(s.c_str(), &end, 10);
@@ -57,18 +39,20 @@ int main(int argc, char** argv) {
   using namespace toonstyle::service;
   std::vector<std::string> args(argv + 1, argv + argc);
   ModelCoreOptions core_options;
-  if (const char* env = std::getenv("TOONSTYLE_DATA_DIR"); env && *env) {
-    core_options.data_dir = env;
+  absl::StatusOr<std::string> dir = TakeDataDir(args);
+  if (!dir.ok()) {
+    std::cerr << "toonstyle-model: " << dir.status().message() << "\n\n" << Usage();
+    return 2;
   }
+  core_options.data_dir = *dir;
   std::string value;
-  if (TakeFlag(args, "data_dir", &value)) core_options.data_dir = value;
-  if (TakeFlag(args, "training_workers", &value) &&
+  if (TakeServiceFlag(args, "training_workers", &value) &&
       !ParsePositive(value, &core_options.training_workers)) {
     std::cerr << "toonstyle-model: --training_workers: '" << value
               << "' is not an integer in 1..256\n";
     return 2;
   }
-  if (TakeFlag(args, "training_threads", &value) &&
+  if (TakeServiceFlag(args, "training_threads", &value) &&
       !ParsePositive(value, &core_options.training_threads)) {
     std::cerr << "toonstyle-model: --training_threads: '" << value
               << "' is not an integer in 1..256\n";

@@ -25,39 +25,17 @@ std::string Usage() {
          "                         (env TOONSTYLE_DATA_DIR; default ./toonstyle-data)\n";
 }
 
-// Takes `--name=value` / `--name value` out of args (the rest are common).
-bool TakeFlag(std::vector<std::string>& args, const std::string& name, std::string* value) {
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a.rfind("--" + name + "=", 0) == 0) {
-      *value = a.substr(name.size() + 3);
-      args.erase(args.begin() + static_cast<long>(i));
-      return true;
-    }
-    if (a == "--" + name && i + 1 < args.size()) {
-      *value = args[i + 1];
-      args.erase(args.begin() + static_cast<long>(i), args.begin() + static_cast<long>(i) + 2);
-      return true;
-    }
-  }
-  return false;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace toonstyle::service;
   std::vector<std::string> args(argv + 1, argv + argc);
-  std::filesystem::path data_dir = "toonstyle-data";  // as toonstyle-model's
-  if (const char* env = std::getenv("TOONSTYLE_DATA_DIR"); env && *env) data_dir = env;
-  std::string value;
-  if (TakeFlag(args, "data_dir", &value)) {
-    if (value.empty()) {
-      std::cerr << "toonstyle-renderer: --data_dir: empty path\n\n" << Usage();
-      return 2;
-    }
-    data_dir = value;
+  absl::StatusOr<std::string> dir = TakeDataDir(args);  // as toonstyle-model's
+  if (!dir.ok()) {
+    std::cerr << "toonstyle-renderer: " << dir.status().message() << "\n\n" << Usage();
+    return 2;
   }
+  const std::filesystem::path data_dir = *dir;
   auto parsed = ParseServerFlags("renderer", kDefaultPort, args);
   if (!parsed.ok()) {
     std::cerr << "toonstyle-renderer: " << parsed.status().message() << "\n\n" << Usage();

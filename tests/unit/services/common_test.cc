@@ -133,6 +133,20 @@ TEST(ServerFlags, DefaultsUseTheServicePort) {
   EXPECT_FALSE(p->show_help);
 }
 
+TEST(ServerFlags, DataDirFromFlagThenEnvThenDefaultAndTakenOutOfArgs) {
+  std::vector<std::string> none = {"--threads", "2"};
+  EXPECT_EQ(*TakeDataDir(none, FakeEnv({})), "toonstyle-data");
+  EXPECT_EQ(*TakeDataDir(none, FakeEnv({{"TOONSTYLE_DATA_DIR", "/srv/ts"}})), "/srv/ts");
+  std::vector<std::string> both = {"--data_dir", "/a", "--threads", "2"};
+  EXPECT_EQ(*TakeDataDir(both, FakeEnv({{"TOONSTYLE_DATA_DIR", "/srv/ts"}})), "/a");
+  EXPECT_EQ(both, (std::vector<std::string>{"--threads", "2"}));
+  std::vector<std::string> eq = {"--data_dir=/b"};
+  EXPECT_EQ(*TakeDataDir(eq, FakeEnv({})), "/b");
+  EXPECT_TRUE(eq.empty());
+  std::vector<std::string> empty = {"--data_dir="};
+  EXPECT_THAT(std::string(TakeDataDir(empty, FakeEnv({})).status().message()), HasSubstr("--data_dir: empty"));
+}
+
 TEST(ServerFlags, ParsesEveryFlagInBothForms) {
   auto p = ParseServerFlags(
       "renderer", 50053,
