@@ -52,6 +52,8 @@ ABSL_FLAG(std::string, out, "track_out", "where results.csv and the plots go");
 ABSL_FLAG(std::string, trackers, "interpolate,lk,contour,contour_no_eq1,contour_no_color",
           "runs to compare");
 ABSL_FLAG(bool, per_joint, false, "also print each run's mean error per key point");
+ABSL_FLAG(int, contour_max_iterations, -1,
+          "override ContourOptions.energy.max_iterations (-1: the default; 0: the initial guess only)");
 ABSL_FLAG(int, plot_spacing, 15, "keyframe spacing of the error-per-frame plot");
 
 namespace {
@@ -66,6 +68,10 @@ std::string DefaultClips() {
 
 absl::StatusOr<std::unique_ptr<tracking::Tracker>> MakeRun(const std::string& name) {
   tracking::ContourOptions o;
+  if (absl::GetFlag(FLAGS_contour_max_iterations) >= 0) {
+    o.energy.max_iterations = absl::GetFlag(FLAGS_contour_max_iterations);
+  }
+  if (name == "contour") return tracking::MakeContourTracker(o);
   if (name == "contour_no_eq1") {
     o.energy.sketch = false;
     return tracking::MakeContourTracker(o);

@@ -16,9 +16,11 @@ using Mat32 = Eigen::Matrix<double, 3, 2>;
 // in block-tridiagonal form over the variable frames 1..T-1.
 class Evaluation {
  public:
+  // level 0 samples colours at full resolution, level 1 and 2 on the
+  // coarse copies (wider basins for the first iterations).
   Evaluation(const EnergyOptions& o, const IntervalProblem& p,
-             const std::vector<LimbCurves>& curves, bool jacobian)
-      : o_(o), p_(p), curves_(curves), jacobian_(jacobian) {
+             const std::vector<LimbCurves>& curves, bool jacobian, int level = 0)
+      : o_(o), p_(p), curves_(curves), jacobian_(jacobian), level_(level) {
     T_ = static_cast<int>(curves.size()) - 1;
     K_ = p.basis->num_control;
     S_ = p.basis->num_samples;
@@ -78,7 +80,15 @@ class Evaluation {
   }
   void Color(int f, const Eigen::Vector2d& y, Eigen::Vector3d* I, Mat32* g) const {
     Eigen::Vector3d dx, dy;
-    SampleColor(*p_.frames[f], y.x(), y.y(), I, g ? &dx : nullptr, g ? &dy : nullptr);
+    if (level_ == 0) {
+      SampleColor(*p_.frames[f], y.x(), y.y(), I, g ? &dx : nullptr, g ? &dy : nullptr);
+    } else {
+      const double s = 1 << level_;
+      SampleColorImage(p_.frames[f]->coarse[level_ - 1], y.x() / s, y.y() / s, I,
+                       g ? &dx : nullptr, g ? &dy : nullptr);
+      dx /= s;
+      dy /= s;
+    }
     if (g) {
       g->col(0) = dx;
       g->col(1) = dy;
@@ -144,7 +154,7 @@ class Evaluation {
   int Cell(int v, int c, int s) const { return (v * 2 + c) * S_ + s; }
 
   void Run() {
-    if (o_.edge_weight > 0) EdgeTerm();
+    if (o_.edge_weight > 0 && level_ == 0) EdgeTerm();
     if (o_.appearance_weight > 0) AppearanceTerm();
     if (o_.sketch && o_.sketch_weight > 0) SketchTerm();
     if (o_.color_penalty && o_.color_weight > 0) ColorTerm();
@@ -355,6 +365,7 @@ class Evaluation {
   const IntervalProblem& p_;
   const std::vector<LimbCurves>& curves_;
   const bool jacobian_;
+  const int level_;
   int T_ = 0, K_ = 0, S_ = 0, nv_ = 0, nl_ = 0;
   std::vector<std::array<Eigen::MatrixXd, 2>> X_, N_;
   std::vector<Eigen::Matrix2d> A_, C_;
@@ -390,42 +401,56 @@ double EvaluateEnergy(const EnergyOptions& options, const IntervalProblem& probl
   return e.cost();
 }
 
-IntervalSummary SolveInterval(const EnergyOptions& options, IntervalProblem* problem) {
-  IntervalSummary summary;
+namespace {
+
+// Levenberg-Marquardt at one pyramid level; returns the iterations used.
+int Minimize(const EnergyOptions& options, IntervalProblem* problem, int level, int max_iterations) {
   const int K = problem->basis->num_control;
-  auto current = std::make_unique<Evaluation>(options, *problem, problem->curves, true);
-  summary.initial_cost = current->cost();
+  auto current = std::make_unique<Evaluation>(options, *problem, problem->curves, true, level);
+  if (current->num_variables() == 0) return 0;
   double lambda = options.initial_lambda;
-  if (current->num_variables() > 0) {
-    Eigen::SparseMatrix<double> H;
-    Eigen::VectorXd g;
-    current->Normal(&H, &g);
-    for (int it = 0; it < options.max_iterations; ++it) {
-      ++summary.iterations;
-      Eigen::SparseMatrix<double> damped = H;
-      for (int i = 0; i < damped.rows(); ++i) {
-        damped.coeffRef(i, i) += lambda * std::max(H.coeff(i, i), 1e-6) + 1e-9;
-      }
-      Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(damped);
-      if (solver.info() != Eigen::Success) break;
-      const Eigen::VectorXd delta = solver.solve(-g);
-      std::vector<LimbCurves> trial = Step(problem->curves, delta, K);
-      const double trial_cost = Evaluation(options, *problem, trial, false).cost();
-      if (trial_cost < current->cost()) {
-        const double decrease = (current->cost() - trial_cost) / std::max(current->cost(), 1e-12);
-        problem->curves = std::move(trial);
-        current = std::make_unique<Evaluation>(options, *problem, problem->curves, true);
-        current->Normal(&H, &g);
-        lambda = std::max(lambda / 3.0, 1e-9);
-        if (decrease < options.function_tolerance) break;
-      } else {
-        lambda *= 4.0;
-        if (lambda > 1e8) break;
-      }
+  Eigen::SparseMatrix<double> H;
+  Eigen::VectorXd g;
+  current->Normal(&H, &g);
+  int it = 0;
+  while (it < max_iterations) {
+    ++it;
+    Eigen::SparseMatrix<double> damped = H;
+    for (int i = 0; i < damped.rows(); ++i) {
+      damped.coeffRef(i, i) += lambda * std::max(H.coeff(i, i), 1e-6) + 1e-9;
+    }
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(damped);
+    if (solver.info() != Eigen::Success) break;
+    const Eigen::VectorXd delta = solver.solve(-g);
+    std::vector<LimbCurves> trial = Step(problem->curves, delta, K);
+    const double trial_cost = Evaluation(options, *problem, trial, false, level).cost();
+    if (trial_cost < current->cost()) {
+      const double decrease = (current->cost() - trial_cost) / std::max(current->cost(), 1e-12);
+      problem->curves = std::move(trial);
+      current = std::make_unique<Evaluation>(options, *problem, problem->curves, true, level);
+      current->Normal(&H, &g);
+      lambda = std::max(lambda / 3.0, 1e-9);
+      if (decrease < options.function_tolerance) break;
+    } else {
+      lambda *= 4.0;
+      if (lambda > 1e8) break;
     }
   }
-  summary.final_cost = current->cost();
-  summary.frame_cost = current->per_frame();
+  return it;
+}
+
+}  // namespace
+
+IntervalSummary SolveInterval(const EnergyOptions& options, IntervalProblem* problem) {
+  IntervalSummary summary;
+  summary.initial_cost = Evaluation(options, *problem, problem->curves, false).cost();
+  // Coarse to fine: the colour terms first on the half-resolution copies.
+  for (int level = std::clamp(options.coarse_levels, 0, 2); level >= 0; --level) {
+    summary.iterations += Minimize(options, problem, level, options.max_iterations);
+  }
+  Evaluation final(options, *problem, problem->curves, false);
+  summary.final_cost = final.cost();
+  summary.frame_cost = final.per_frame();
   return summary;
 }
 

@@ -60,7 +60,8 @@ struct EnergyOptions {
   double color_inside = 2.5;           // px inwards: the limb colour sample
   double color_outside = 2.5;          // px outwards: the hinge sample
   double color_margin = 0.15;          // colour distance of the hinge
-  int max_iterations = 10;             // Levenberg-Marquardt iterations
+  int max_iterations = 10;             // Levenberg-Marquardt iterations per level
+  int coarse_levels = 1;               // first solve on this many coarser levels (0-2)
   double function_tolerance = 1e-4;    // stop at this relative decrease
   double initial_lambda = 1e-3;        // damping (times diag of J^T J)
 };
@@ -85,7 +86,10 @@ double EvaluateEnergy(const EnergyOptions& options, const IntervalProblem& probl
                       std::vector<double>* per_frame = nullptr);
 
 // Minimizes the energy over the curves of frames 1..T-1 (problem->curves
-// holds the initial guess and receives the result).
+// holds the initial guess and receives the result): first with the colour
+// terms sampled on options.coarse_levels coarser copies of the frames (the
+// edge term only at full resolution), then at full resolution. The costs
+// in the summary are at full resolution.
 IntervalSummary SolveInterval(const EnergyOptions& options, IntervalProblem* problem);
 
 }  // namespace toonstyle::tracking

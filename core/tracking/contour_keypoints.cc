@@ -11,6 +11,9 @@ namespace {
 
 Eigen::Vector2d Perp(const Eigen::Vector2d& d) { return {-d.y(), d.x()}; }
 
+// Colour difference (BGR in [0, 1]) at which a pixel's weight halves.
+constexpr double kRobustScale = 0.1;
+
 // One Gauss-Newton pass of FitSimilarity on one level (scale = 2^level).
 Similarity GaussNewton(const RegionTemplate& region, const cv::Mat& image, double scale,
                        Similarity s, int iterations) {
@@ -32,8 +35,11 @@ Similarity GaussNewton(const RegionTemplate& region, const cv::Mat& image, doubl
       gi.col(0) = dx / scale;
       gi.col(1) = dy / scale;
       const Eigen::Matrix<double, 3, 4> J = gi * dp;
-      H += J.transpose() * J;
-      g += J.transpose() * r;
+      // Cauchy weights (IRLS): pixels that do not match, such as another
+      // part passing in front, lose their pull.
+      const double w = 1.0 / (1.0 + r.squaredNorm() / (kRobustScale * kRobustScale));
+      H += w * J.transpose() * J;
+      g += w * J.transpose() * r;
     }
     // Damping keeps flat regions from running away.
     for (int k = 0; k < 4; ++k) H(k, k) += 1e-6 + 1e-3 * H(k, k);

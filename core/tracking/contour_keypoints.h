@@ -56,7 +56,8 @@ Eigen::MatrixXd RegionAround(const cv::Mat& mask, const Eigen::MatrixXd& polylin
                              int step);
 
 // The similarity that maps the template onto `frame` best (Gauss-Newton on
-// the colour differences, coarse to fine over the pyramid of FrameFeatures,
+// the colour differences with Cauchy weights, scale 0.1, so that occluding
+// parts count little; coarse to fine over the pyramid of FrameFeatures,
 // starting at `init`); `rms` (optional) gets the final RMS colour error.
 Similarity FitSimilarity(const RegionTemplate& region, const FrameFeatures& frame,
                          const Similarity& init, double* rms = nullptr);

@@ -24,6 +24,10 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // The key points on no limb, tracked with the torso region; head separately.
 constexpr int kTorsoJoints[] = {Index(Joint::kPelvis), Index(Joint::kSpine),
                                 Index(Joint::kThorax), Index(Joint::kNeck)};
+// Limb roots carried by the torso region too (averaged with their limbs'
+// estimates by forward-backward agreement).
+constexpr int kTorsoAttached[] = {Index(Joint::kRHip), Index(Joint::kLHip),
+                                  Index(Joint::kLShoulder), Index(Joint::kRShoulder)};
 
 void ParallelFor(int n, int threads, const std::function<void(int)>& fn) {
   threads = std::max(1, std::min(threads, n));
@@ -199,19 +203,23 @@ absl::StatusOr<KeyState> ContourTracker::MakeKeyState(const Clip& clip, const Ke
   return state;
 }
 
-// Accumulates estimates of each key point per frame.
+// Accumulates estimates of each key point per frame, each weighted by how
+// well its forward and backward propagations agree: 1 / (1 + (d / scale)^2).
 struct PointSums {
-  explicit PointSums(int n) : sum(n, Eigen::MatrixXd::Zero(kNumJoints, 2)),
-                              count(n, Eigen::VectorXd::Zero(kNumJoints)),
-                              spread(n, Eigen::VectorXd::Zero(kNumJoints)) {}
+  PointSums(int n, double distance_scale)
+      : scale(distance_scale), sum(n, Eigen::MatrixXd::Zero(kNumJoints, 2)),
+        weight(n, Eigen::VectorXd::Zero(kNumJoints)), spread(n, Eigen::VectorXd::Zero(kNumJoints)) {}
   void Add(int f, int j, const Eigen::Vector2d& p, double fb_distance) {
     if (!p.allFinite()) return;
-    sum[f].row(j) += p.transpose();
-    count[f](j) += 1;
-    spread[f](j) = std::max(spread[f](j), fb_distance);
+    const double d = fb_distance / scale;
+    const double w = 1.0 / (1.0 + d * d);
+    sum[f].row(j) += w * p.transpose();
+    weight[f](j) += w;
+    spread[f](j) += w * fb_distance;
   }
+  double scale;
   std::vector<Eigen::MatrixXd> sum;
-  std::vector<Eigen::VectorXd> count, spread;
+  std::vector<Eigen::VectorXd> weight, spread;
 };
 
 absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annotations& annotations,
@@ -261,7 +269,7 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
   result.sequence.image_width = clip.frames[0].cols;
   result.sequence.image_height = clip.frames[0].rows;
   result.curves.assign(n, std::vector<Eigen::MatrixXd>(2 * kNumLimbs, Eigen::MatrixXd(0, 2)));
-  PointSums sums(n);
+  PointSums sums(n, 0.05 * height);
 
   const int nk = static_cast<int>(annotations.keyframes.size());
   std::vector<KeyState> keys;
@@ -349,15 +357,16 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
       }
       // Torso (task kNumLimbs) or head (kNumLimbs + 1).
       const bool head = task == kNumLimbs + 1;
-      std::vector<int> joints;
+      std::vector<int> joints;  // estimated by this region
       if (head) {
         joints = {Index(Joint::kHead)};
       } else {
         joints.assign(std::begin(kTorsoJoints), std::end(kTorsoJoints));
+        joints.insert(joints.end(), std::begin(kTorsoAttached), std::end(kTorsoAttached));
       }
       auto region_of = [&](const KeyState& k) -> std::optional<RegionTemplate> {
         std::vector<int> chain = head ? std::vector<int>{Index(Joint::kNeck), Index(Joint::kHead)}
-                                      : joints;
+                                      : std::vector<int>(std::begin(kTorsoJoints), std::end(kTorsoJoints));
         Eigen::MatrixXd poly(0, 2);
         for (int j : chain) {
           if (!Finite(k.points, j)) continue;
@@ -405,10 +414,10 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
   const double scale = 0.05 * height;
   for (int f = 0; f < n; ++f) {
     for (int j = 0; j < kNumJoints; ++j) {
-      if (sums.count[f](j) == 0) continue;
-      const Eigen::Vector2d p = sums.sum[f].row(j).transpose() / sums.count[f](j);
+      if (sums.weight[f](j) <= 0) continue;
+      const Eigen::Vector2d p = sums.sum[f].row(j).transpose() / sums.weight[f](j);
       result.sequence.set(f, j, p);
-      const double d = sums.spread[f](j) / scale;
+      const double d = sums.spread[f](j) / sums.weight[f](j) / scale;
       result.sequence.confidence(f, j) = std::max(0.05, 1.0 / (1.0 + d * d));
     }
   }

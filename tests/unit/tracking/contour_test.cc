@@ -1,0 +1,357 @@
+// Contour tracker (issue 9): the spline, each energy term on synthetic
+// frames where the answer is known (a limb translated by known amounts is
+// tracked to them from a wrong initial guess), Eq. 2-3 under similarities,
+// the similarity region fit, the curve proposal on a drawn limb, and the
+// tracker end to end on a synthetic clip.
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "core/skeleton/joints.h"
+#include "core/tracking/contour_energy.h"
+#include "core/tracking/contour_image.h"
+#include "core/tracking/contour_keypoints.h"
+#include "core/tracking/contour_limb.h"
+#include "core/tracking/contour_spline.h"
+#include "core/tracking/contour_tracker.h"
+
+namespace toonstyle::tracking {
+namespace {
+
+constexpr double kSubPixel = 0.5;  // px: a tracked curve counts as found
+// px: the edge term finds the outline's outer side (the stronger step, to
+// the background), 1 px beyond its centre where TrueCurves puts the truth.
+constexpr double kEdgeOffset = 1.25;
+constexpr double kProposalTolerance = 2.0;  // px: proposal vs drawn edge
+
+// A limb of half-width `hw` from `a` to `b` on a grey background: colour
+// varying along it (so that motion along the limb is visible), a 2 px
+// black outline on its long sides.
+void DrawLimb(cv::Mat* img, const Eigen::Vector2d& a, const Eigen::Vector2d& b, double hw) {
+  const Eigen::Vector2d d = (b - a).normalized();
+  const Eigen::Vector2d n(-d.y(), d.x());
+  const double len = (b - a).norm();
+  for (int y = 0; y < img->rows; ++y) {
+    for (int x = 0; x < img->cols; ++x) {
+      const Eigen::Vector2d p(x, y);
+      const double u = (p - a).dot(d), v = (p - a).dot(n);
+      if (u < 0 || u > len || std::abs(v) > hw) continue;
+      auto& px = img->at<cv::Vec3b>(y, x);
+      if (std::abs(v) > hw - 2) {
+        px = cv::Vec3b(20, 20, 20);
+      } else {
+        const double t = u / len;
+        const double stripe = 40 * std::sin(12 * M_PI * t);  // scales with the limb
+        px = cv::Vec3b(static_cast<uchar>(60 + 150 * t + stripe), 110,
+                       static_cast<uchar>(200 - 120 * t - stripe));
+      }
+    }
+  }
+}
+
+cv::Mat Background(int w, int h) { return cv::Mat(h, w, CV_8UC3, cv::Scalar(215, 225, 205)); }
+
+// The limb's curves at the centre of its outline.
+LimbCurves TrueCurves(const SplineBasis& basis, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                      double hw) {
+  const Eigen::Vector2d d = (b - a).normalized();
+  const Eigen::Vector2d n(-d.y(), d.x());
+  LimbCurves c;
+  for (int k = 0; k < 2; ++k) {
+    Eigen::MatrixXd poly(2, 2);
+    const double side = kCurveSide[k] * (hw - 1.0);
+    poly.row(0) = (a + 0.1 * (b - a) + side * n).transpose();
+    poly.row(1) = (a + 0.9 * (b - a) + side * n).transpose();
+    c.control[k] = FitControlPoints(basis, poly);
+  }
+  return c;
+}
+
+LimbCurves Shift(const LimbCurves& c, const Eigen::Vector2d& t) {
+  LimbCurves out = c;
+  for (int k = 0; k < 2; ++k) out.control[k].rowwise() += t.transpose();
+  return out;
+}
+
+// Mean distance of the control points; across_only: their y distance (for
+// a horizontal limb, where motion along the limb is invisible to the edge
+// term and the color penalty).
+double MeanError(const LimbCurves& c, const LimbCurves& truth, bool across_only = false) {
+  double e = 0;
+  int n = 0;
+  for (int k = 0; k < 2; ++k) {
+    for (int i = 0; i < c.control[k].rows(); ++i, ++n)
+      e += across_only ? std::abs(c.control[k](i, 1) - truth.control[k](i, 1))
+                       : (c.control[k].row(i) - truth.control[k].row(i)).norm();
+  }
+  return e / n;
+}
+
+// Frames 0..T of a limb moved by offsets[f]; keyframes exact, frames in
+// between initialised by linear interpolation of the keyframe offsets.
+struct Synthetic {
+  SplineBasis basis = MakeCatmullRomBasis(5, 16);
+  std::vector<FrameFeatures> features;
+  std::vector<LimbCurves> truth;
+  IntervalProblem problem;
+
+  Synthetic(const std::vector<Eigen::Vector2d>& offsets, const Eigen::Vector2d& a,
+            const Eigen::Vector2d& b, double hw) {
+    const int T = static_cast<int>(offsets.size()) - 1;
+    const LimbCurves base = TrueCurves(basis, a, b, hw);
+    for (int f = 0; f <= T; ++f) {
+      cv::Mat img = Background(160, 120);
+      DrawLimb(&img, a + offsets[f], b + offsets[f], hw);
+      features.push_back(ComputeFeatures(img));
+      truth.push_back(Shift(base, offsets[f]));
+    }
+    problem.basis = &basis;
+    for (int f = 0; f <= T; ++f) {
+      problem.frames.push_back(&features[f]);
+      const double tau = static_cast<double>(f) / T;
+      problem.curves.push_back(Shift(base, (1 - tau) * offsets[0] + tau * offsets[T]));
+    }
+  }
+  double InteriorError(bool across_only = false) const {
+    double e = 0;
+    const int T = static_cast<int>(truth.size()) - 1;
+    for (int f = 1; f < T; ++f) e += MeanError(problem.curves[f], truth[f], across_only);
+    return e / (T - 1);
+  }
+};
+
+// Only the named term, plus the shape terms, which alone cannot move a
+// translated curve (they are translation invariant) but keep the two curves
+// a limb's width apart.
+EnergyOptions OnlyTerm(const std::string& term) {
+  EnergyOptions o;
+  o.shape_weight = 0.1;
+  o.keyframe_shape_weight = 1.0;  // keeps the width: one curve per edge
+  o.edge_weight = term == "edge" ? 1.0 : 0.0;
+  o.appearance_weight = term == "appearance" ? 1.0 : 0.0;
+  o.sketch_weight = term == "sketch" ? 1.0 : 0.0;
+  o.color_weight = term == "color" ? 1.0 : 0.0;
+  o.sketch = term == "sketch";
+  o.color_penalty = term == "color";
+  o.max_iterations = 30;
+  return o;
+}
+
+TEST(ContourSpline, PassesThroughControlPointsAndRefitsItsOwnSamples) {
+  const SplineBasis basis = MakeCatmullRomBasis(5, 9);  // sample 2k at control k
+  Eigen::MatrixXd P(5, 2);
+  P << 0, 0, 10, 3, 20, -2, 30, 5, 40, 1;
+  const Eigen::MatrixXd X = basis.B * P;
+  for (int k = 0; k < 5; ++k) EXPECT_LT((X.row(2 * k) - P.row(k)).norm(), 1e-9) << k;
+  // A straight line's samples are evenly spaced, so a refit recovers it.
+  Eigen::MatrixXd line(5, 2);
+  for (int k = 0; k < 5; ++k) line.row(k) << 10.0 * k, 2.0 * k;
+  const SplineBasis fine = MakeCatmullRomBasis(5, 16);
+  const Eigen::MatrixXd refit = FitControlPoints(fine, fine.B * line);
+  EXPECT_LT((refit - line).norm(), 1e-6);
+  // Normals of curve 0 point to +n of its direction.
+  const Eigen::MatrixXd N = SampleNormals(fine, line, +1.0);
+  const Eigen::Vector2d d = Eigen::Vector2d(10, 2).normalized();
+  EXPECT_NEAR(N(3, 0), -d.y(), 1e-9);
+  EXPECT_NEAR(N(3, 1), d.x(), 1e-9);
+}
+
+// A horizontal limb moving up and down (across itself) by known amounts:
+// the edge term and the color penalty see motion across the curve.
+TEST(ContourEnergy, EachTermTracksATranslationAcrossTheLimb) {
+  // Within the edge term's basin (the outline's width and its blur) from
+  // the initial guess; the colour terms start on a coarser level.
+  const std::vector<Eigen::Vector2d> offsets = {{0, 0}, {0, 2.5}, {0, 3}, {0, -1}, {0, 2}, {0, 0}};
+  for (const std::string term : {"edge", "appearance", "sketch", "color"}) {
+    Synthetic s(offsets, {30, 55}, {130, 55}, 10);
+    const double before = s.InteriorError(true);
+    const EnergyOptions o = OnlyTerm(term);
+    const double e0 = EvaluateEnergy(o, s.problem);
+    const IntervalSummary summary = SolveInterval(o, &s.problem);
+    EXPECT_GT(before, 2.0) << term;  // the initial guess is wrong
+    const double tolerance = term == "edge" ? kEdgeOffset : kSubPixel;
+    EXPECT_LT(s.InteriorError(true), tolerance) << term << " from " << before;
+    EXPECT_LE(summary.final_cost, e0) << term;
+    EXPECT_NEAR(summary.initial_cost, e0, 1e-9 * (1 + e0)) << term;
+  }
+}
+
+// A diagonal limb moving in both directions: the colour terms (appearance,
+// sketch ribbon) also see motion along the limb (its colours vary along it).
+TEST(ContourEnergy, ColourTermsTrackATranslationInBothDirections) {
+  const std::vector<Eigen::Vector2d> offsets = {{0, 0}, {5, 3}, {2, 6}, {-3, 4}, {1, 1}};
+  for (const std::string term : {"appearance", "sketch"}) {
+    Synthetic s(offsets, {40, 30}, {120, 90}, 9);
+    const double before = s.InteriorError();
+    SolveInterval(OnlyTerm(term), &s.problem);
+    EXPECT_GT(before, 3.0) << term;
+    EXPECT_LT(s.InteriorError(), kSubPixel) << term << " from " << before;
+  }
+}
+
+TEST(ContourEnergy, AllTermsTogetherTrackTheTranslation) {
+  const std::vector<Eigen::Vector2d> offsets = {{0, 0}, {3, 2}, {6, 5}, {2, 8}, {0, 4}, {-2, 1}, {0, 0}};
+  Synthetic s(offsets, {40, 40}, {120, 75}, 10);
+  const double before = s.InteriorError();
+  EnergyOptions o;
+  o.max_iterations = 30;
+  SolveInterval(o, &s.problem);
+  EXPECT_GT(before, 3.0);
+  EXPECT_LT(s.InteriorError(), kSubPixel) << "from " << before;
+}
+
+TEST(ContourKeypoints, JointFromCalibrationPointsFollowsSimilarities) {
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-100, 100), ang(-M_PI, M_PI), sc(0.5, 2.0);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Eigen::Vector2d p1(u(rng), u(rng)), p2(u(rng), u(rng)), joint(u(rng), u(rng));
+    if ((p1 - p2).norm() < 1.0) continue;
+    const JointWeights w = SolveJointWeights(p1, p2, joint);
+    EXPECT_LT((ApplyJointWeights(p1, p2, w) - joint).norm(), 1e-9);
+    Similarity s;
+    const double th = ang(rng), k = sc(rng);
+    s.a = k * std::cos(th);
+    s.b = k * std::sin(th);
+    s.t = Eigen::Vector2d(u(rng), u(rng));
+    const Eigen::Vector2d moved = ApplyJointWeights(s.Apply(p1), s.Apply(p2), w);
+    ASSERT_LT((moved - s.Apply(joint)).norm(), 1e-7) << "trial " << trial;
+  }
+  // On the segment, Eq. 2 proper: v = 0 and w the blend.
+  const JointWeights on = SolveJointWeights({10, 0}, {0, 0}, {3, 0});
+  EXPECT_NEAR(on.w, 0.3, 1e-12);
+  EXPECT_NEAR(on.v, 0.0, 1e-12);
+}
+
+TEST(ContourKeypoints, SimilarityFitRecoversAKnownMotion) {
+  cv::Mat a = Background(200, 160), b = Background(200, 160);
+  DrawLimb(&a, {50, 60}, {140, 100}, 14);
+  Similarity truth;
+  truth.center = {95, 80};
+  truth.a = std::cos(0.12) * 1.05;
+  truth.b = std::sin(0.12) * 1.05;
+  truth.t = {9, -6};
+  DrawLimb(&b, truth.Apply({50, 60}), truth.Apply({140, 100}), 14 * 1.05);
+  const FrameFeatures fa = ComputeFeatures(a), fb = ComputeFeatures(b);
+  const Eigen::MatrixXd pts = RegionAround(ForegroundMask(a, EstimateBackground(a)),
+                                           (Eigen::MatrixXd(2, 2) << 50, 60, 140, 100).finished(), 16, 2);
+  ASSERT_GT(pts.rows(), 100);
+  const RegionTemplate region = MakeTemplate(fa, pts);
+  const Similarity fit = FitSimilarity(region, fb, Similarity{});
+  for (const Eigen::Vector2d& p : {Eigen::Vector2d(50, 60), Eigen::Vector2d(140, 100)}) {
+    EXPECT_LT((fit.Apply(p) - truth.Apply(p)).norm(), 1.0);
+  }
+}
+
+TEST(ContourLimb, ProposalFindsTheDrawnOutlinesOnBothSides) {
+  const SplineBasis basis = MakeCatmullRomBasis(5, 16);
+  for (const auto& [a, b] : std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>{
+           {{40, 50}, {150, 50}}, {{60, 30}, {130, 140}}, {{150, 120}, {50, 40}}}) {
+    cv::Mat img = Background(200, 170);
+    const double hw = 12;
+    DrawLimb(&img, a, b, hw);
+    const cv::Mat mask = ForegroundMask(img, EstimateBackground(img));
+    auto c = ProposeLimbCurves(img, mask, a, b, basis);
+    ASSERT_TRUE(c.ok()) << c.status();
+    const Eigen::Vector2d d = (b - a).normalized(), n(-d.y(), d.x());
+    for (int k = 0; k < 2; ++k) {
+      const Eigen::MatrixXd X = basis.B * c->control[k];
+      for (int s = 0; s < X.rows(); ++s) {
+        const double v = (X.row(s).transpose() - a).dot(n);
+        // The walk stops at the outline's inner side (hw - 2) or inside it.
+        EXPECT_NEAR(kCurveSide[k] * v, hw - 2, kProposalTolerance) << "curve " << k << " sample " << s;
+      }
+      const Eigen::Vector2d first = X.row(0).transpose(), last = X.row(X.rows() - 1).transpose();
+      EXPECT_LT((first - a).norm(), (first - b).norm()) << "curve " << k << " runs proximal to distal";
+      EXPECT_GT((last - a).norm(), (last - b).norm());
+    }
+  }
+  cv::Mat img = Background(50, 50);
+  auto bad = ProposeLimbCurves(img, ForegroundMask(img, EstimateBackground(img)), {10, 10}, {10.5, 10},
+                               basis);
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(bad.status().message()), testing::HasSubstr("shorter than 2 px"));
+}
+
+// A figure of eight limbs (two per arm / leg chain) plus a torso block
+// translating and swinging one forearm: the tracker, given keyframes 0 and
+// T, recovers the in-between joints.
+TEST(ContourTracker, TracksASyntheticFigureBetweenKeyframes) {
+  const int T = 8;
+  Clip clip;
+  std::vector<Eigen::MatrixXd> truth;
+  for (int f = 0; f <= T; ++f) {
+    const double t = static_cast<double>(f) / T;
+    const Eigen::Vector2d shift(20 * std::sin(M_PI * t) + 10 * t, 6 * std::sin(2 * M_PI * t));
+    Eigen::MatrixXd p(kNumJoints, 2);
+    auto set = [&](Joint j, double x, double y) {
+      p.row(Index(j)) = (Eigen::Vector2d(x, y) + shift).transpose();
+    };
+    set(Joint::kPelvis, 120, 150);
+    set(Joint::kSpine, 120, 125);
+    set(Joint::kThorax, 120, 100);
+    set(Joint::kNeck, 120, 85);
+    set(Joint::kHead, 120, 65);
+    set(Joint::kLShoulder, 105, 95);
+    set(Joint::kRShoulder, 135, 95);
+    set(Joint::kLElbow, 80, 120);
+    set(Joint::kRElbow, 160, 120);
+    set(Joint::kLWrist, 70, 150);
+    const double swing = 0.6 * std::sin(M_PI * t);
+    set(Joint::kRWrist, 160 + 30 * std::sin(swing), 120 + 30 * std::cos(swing));
+    set(Joint::kLHip, 110, 160);
+    set(Joint::kRHip, 130, 160);
+    set(Joint::kLKnee, 100, 200);
+    set(Joint::kRKnee, 140, 200);
+    set(Joint::kLAnkle, 95, 240);
+    set(Joint::kRAnkle, 145, 240);
+    cv::Mat img = Background(260, 270);
+    cv::rectangle(img, cv::Point(int(p(Index(Joint::kThorax), 0)) - 14, int(p(Index(Joint::kNeck), 1))),
+                  cv::Point(int(p(Index(Joint::kThorax), 0)) + 14, int(p(Index(Joint::kPelvis), 1)) + 8),
+                  cv::Scalar(90, 40, 160), cv::FILLED);
+    cv::circle(img, cv::Point(int(p(Index(Joint::kHead), 0)), int(p(Index(Joint::kHead), 1))), 14,
+               cv::Scalar(120, 170, 230), cv::FILLED);
+    for (const LimbBone& bone : LimbBones()) {
+      DrawLimb(&img, p.row(bone.proximal).transpose(), p.row(bone.distal).transpose(), 7);
+    }
+    clip.frames.push_back(img);
+    truth.push_back(p);
+  }
+  Annotations a;
+  for (int f : {0, T}) {
+    Keyframe k;
+    k.frame = f;
+    k.points = truth[f];
+    a.keyframes.push_back(k);
+  }
+  auto tracker = MakeContourTracker();
+  auto result = tracker->Track(clip, a);
+  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_EQ(result->sequence.num_frames(), T + 1);
+  EXPECT_TRUE(ValidateSequence(result->sequence).ok());
+  double err = 0, interp = 0;
+  int n = 0;
+  for (int f = 1; f < T; ++f) {
+    const double t = static_cast<double>(f) / T;
+    for (int j = 0; j < kNumJoints; ++j, ++n) {
+      err += (result->sequence.at(f, j) - truth[f].row(j).transpose()).norm();
+      interp += ((1 - t) * truth[0].row(j) + t * truth[T].row(j) - truth[f].row(j)).norm();
+    }
+  }
+  err /= n;
+  interp /= n;
+  EXPECT_LT(err, 1.5) << "interpolation would be off by " << interp;
+  EXPECT_GT(interp, 5.0);
+  EXPECT_EQ(result->curves.size(), static_cast<size_t>(T + 1));
+  EXPECT_EQ(result->curves[3].size(), 2u * kNumLimbs);
+  // A keyframe outside the clip is rejected with the field named.
+  a.keyframes.back().frame = T + 5;
+  auto bad = tracker->Track(clip, a);
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace toonstyle::tracking
