@@ -5,10 +5,6 @@ toonstyle_add_test(toonstyle_tracking_test
 toonstyle_add_test(toonstyle_tracking_video_test
   SOURCES video_overlay_test.cc
   DEPS toonstyle::tracking toonstyle::raster)
-# Video decoding (clips encoded by core/raster) and the overlay.
-toonstyle_add_test(toonstyle_tracking_video_test
-  SOURCES video_overlay_test.cc
-  DEPS toonstyle::tracking toonstyle::raster)
 # The contour tracker: spline, energy terms, Eq. 2-3, proposal, synthetic clip.
 toonstyle_add_test(toonstyle_tracking_contour_test
   SOURCES contour_test.cc
