@@ -33,6 +33,7 @@
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "absl/flags/flag.h"
 #include "absl/flags/parse.h"
@@ -44,6 +45,7 @@
 #include "core/tracking/annotations.h"
 #include "core/tracking/contour_image.h"
 #include "core/tracking/contour_tracker.h"
+#include "core/tracking/overlay.h"
 #include "core/tracking/tracker.h"
 
 ABSL_FLAG(std::string, clips, "", "folder of clip folders (default: shared data/clips)");
@@ -54,6 +56,9 @@ ABSL_FLAG(std::string, trackers, "interpolate,lk,contour,contour_no_eq1,contour_
 ABSL_FLAG(bool, per_joint, false, "also print each run's mean error per key point");
 ABSL_FLAG(int, contour_max_iterations, -1,
           "override ContourOptions.energy.max_iterations (-1: the default; 0: the initial guess only)");
+ABSL_FLAG(std::string, overlay_frames, "7",
+          "frames (comma separated) of which the contour run at --plot_spacing writes an overlay PNG "
+          "(tracked curves and points; the true points as white dots)");
 ABSL_FLAG(int, plot_spacing, 15, "keyframe spacing of the error-per-frame plot");
 
 namespace {
@@ -245,6 +250,21 @@ int main(int argc, char** argv) {
           std::printf("\n");
         }
         std::fflush(stdout);
+        if (spacing == absl::GetFlag(FLAGS_plot_spacing) && run == "contour") {
+          for (absl::string_view fv : absl::StrSplit(absl::GetFlag(FLAGS_overlay_frames), ',', absl::SkipEmpty())) {
+            int f = 0;
+            if (!absl::SimpleAtoi(fv, &f) || f < 0 || f >= n) continue;
+            cv::Mat img = tracking::DrawTrackOverlay(clip.frames[f], result->sequence, f, &result->curves[f], false);
+            for (int j = 0; j < kNumJoints; ++j) {
+              if (std::isnan(truth->points(f, 2 * j))) continue;
+              cv::circle(img, cv::Point2d(truth->points(f, 2 * j), truth->points(f, 2 * j + 1)), 2,
+                         cv::Scalar(255, 255, 255), cv::FILLED);
+              cv::circle(img, cv::Point2d(truth->points(f, 2 * j), truth->points(f, 2 * j + 1)), 3,
+                         cv::Scalar(0, 0, 0), 1);
+            }
+            (void)plot::WritePng(img, (out_dir / absl::StrFormat("overlay_%s_%03d.png", clip_name, f)).string());
+          }
+        }
         if (spacing == absl::GetFlag(FLAGS_plot_spacing)) {
           plot::Series se{run, {}, s.per_frame};
           for (int f = 0; f < n; ++f) se.x.push_back(f);

@@ -24,10 +24,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // The key points on no limb, tracked with the torso region; head separately.
 constexpr int kTorsoJoints[] = {Index(Joint::kPelvis), Index(Joint::kSpine),
                                 Index(Joint::kThorax), Index(Joint::kNeck)};
-// Limb roots carried by the torso region too (averaged with their limbs'
-// estimates by forward-backward agreement).
-constexpr int kTorsoAttached[] = {Index(Joint::kRHip), Index(Joint::kLHip),
-                                  Index(Joint::kLShoulder), Index(Joint::kRShoulder)};
 
 void ParallelFor(int n, int threads, const std::function<void(int)>& fn) {
   threads = std::max(1, std::min(threads, n));
@@ -123,6 +119,50 @@ std::vector<Similarity> Propagate(const RegionTemplate& region,
     out[f] = prev;
   }
   return out;
+}
+
+// Image regions tracked by a similarity, each carrying some key points: the
+// torso (a quarter of the pelvis-neck chain's length around it) with the
+// limb roots, the head (0.6 of the neck-head length around the head's
+// segment), and each hand and foot (0.35 of its forearm or shin around the
+// wrist or ankle: the limb's end seen as a whole, which outlives occlusion
+// of the limb by the body better than the outlines do).
+struct RegionGroup {
+  std::vector<int> chain;      // polyline of key points
+  double radius;               // share of the chain's length
+  bool end_only;               // region around the chain's last point only
+  std::vector<int> estimates;  // key points carried
+};
+
+const std::vector<RegionGroup>& RegionGroups() {
+  static const auto* groups = new std::vector<RegionGroup>{
+      {{std::begin(kTorsoJoints), std::end(kTorsoJoints)}, 0.25, false,
+       {Index(Joint::kPelvis), Index(Joint::kSpine), Index(Joint::kThorax), Index(Joint::kNeck),
+        Index(Joint::kRHip), Index(Joint::kLHip), Index(Joint::kLShoulder), Index(Joint::kRShoulder)}},
+      {{Index(Joint::kNeck), Index(Joint::kHead)}, 0.6, false, {Index(Joint::kHead)}},
+      {{Index(Joint::kLElbow), Index(Joint::kLWrist)}, 0.35, true, {Index(Joint::kLWrist)}},
+      {{Index(Joint::kRElbow), Index(Joint::kRWrist)}, 0.35, true, {Index(Joint::kRWrist)}},
+      {{Index(Joint::kLKnee), Index(Joint::kLAnkle)}, 0.35, true, {Index(Joint::kLAnkle)}},
+      {{Index(Joint::kRKnee), Index(Joint::kRAnkle)}, 0.35, true, {Index(Joint::kRAnkle)}},
+  };
+  return *groups;
+}
+
+// The pixels whose motion defines a limb's: the samples across it and the
+// foreground within a fifth of the bone length of the bone (more texture
+// than the strip between the curves; the Cauchy weights of the fit discount
+// what belongs to other parts).
+Eigen::MatrixXd LimbTemplatePoints(const SplineBasis& basis, const LimbCurves& c,
+                                   const KeyState& key, const LimbBone& bone) {
+  const Eigen::MatrixXd across = LimbRegion(basis, c);
+  Eigen::MatrixXd bone_line(2, 2);
+  bone_line.row(0) = key.points.row(bone.proximal);
+  bone_line.row(1) = key.points.row(bone.distal);
+  const double radius = std::max(3.0, 0.2 * (bone_line.row(1) - bone_line.row(0)).norm());
+  const Eigen::MatrixXd around = RegionAround(key.mask, bone_line, radius, 2);
+  Eigen::MatrixXd all(across.rows() + around.rows(), 2);
+  all << across, around;
+  return all;
 }
 
 class ContourTracker : public Tracker {
@@ -299,8 +339,9 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
     const KeyState* ka = seg.a >= 0 ? &keys[seg.a] : nullptr;
     const KeyState* kb = seg.b >= 0 ? &keys[seg.b] : nullptr;
     std::mutex mu;
-    // Tasks: the limbs, then the torso and head regions.
-    ParallelFor(kNumLimbs + 2, options_.threads, [&](int task) {
+    // Tasks: the limbs, then the regions of RegionGroups().
+    const int tasks = kNumLimbs + static_cast<int>(RegionGroups().size());
+    ParallelFor(tasks, options_.threads, [&](int task) {
       if (task < kNumLimbs) {
         const int l = task;
         const KeyLimb* la = ka && ka->limbs[l] ? &*ka->limbs[l] : nullptr;
@@ -308,12 +349,12 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
         if (!la && !lb) return;
         std::vector<LimbCurves> fwd(T + 1), bwd(T + 1);
         if (la) {
-          const RegionTemplate r = MakeTemplate(*frames[0], LimbRegion(basis_, la->curves));
+          const RegionTemplate r = MakeTemplate(*frames[0], LimbTemplatePoints(basis_, la->curves, *ka, LimbBones()[l]));
           const std::vector<Similarity> s = Propagate(r, frames, 0, T);
           for (int f = 0; f <= T; ++f) fwd[f] = Transform(la->curves, s[f]);
         }
         if (lb) {
-          const RegionTemplate r = MakeTemplate(*frames[T], LimbRegion(basis_, lb->curves));
+          const RegionTemplate r = MakeTemplate(*frames[T], LimbTemplatePoints(basis_, lb->curves, *kb, LimbBones()[l]));
           const std::vector<Similarity> s = Propagate(r, frames, T, 0);
           for (int f = 0; f <= T; ++f) bwd[f] = Transform(lb->curves, s[f]);
         }
@@ -355,20 +396,12 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
         }
         return;
       }
-      // Torso (task kNumLimbs) or head (kNumLimbs + 1).
-      const bool head = task == kNumLimbs + 1;
-      std::vector<int> joints;  // estimated by this region
-      if (head) {
-        joints = {Index(Joint::kHead)};
-      } else {
-        joints.assign(std::begin(kTorsoJoints), std::end(kTorsoJoints));
-        joints.insert(joints.end(), std::begin(kTorsoAttached), std::end(kTorsoAttached));
-      }
+      // Region tasks: torso, head, then the four limb ends (hands, feet).
+      const RegionGroup& group = RegionGroups()[task - kNumLimbs];
+      const std::vector<int>& joints = group.estimates;
       auto region_of = [&](const KeyState& k) -> std::optional<RegionTemplate> {
-        std::vector<int> chain = head ? std::vector<int>{Index(Joint::kNeck), Index(Joint::kHead)}
-                                      : std::vector<int>(std::begin(kTorsoJoints), std::end(kTorsoJoints));
         Eigen::MatrixXd poly(0, 2);
-        for (int j : chain) {
+        for (int j : group.chain) {
           if (!Finite(k.points, j)) continue;
           poly.conservativeResize(poly.rows() + 1, 2);
           poly.row(poly.rows() - 1) = k.points.row(j);
@@ -376,8 +409,10 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
         if (poly.rows() < 2) return std::nullopt;
         double length = 0;
         for (int i = 0; i + 1 < poly.rows(); ++i) length += (poly.row(i + 1) - poly.row(i)).norm();
-        const double radius = std::max(4.0, head ? 0.6 * length : 0.25 * length);
-        const Eigen::MatrixXd pts = RegionAround(k.mask, poly, radius, 3);
+        // A limb end: the region around the end point only.
+        if (group.end_only) poly = poly.bottomRows(1).eval();
+        const double radius = std::max(4.0, group.radius * length);
+        const Eigen::MatrixXd pts = RegionAround(k.mask, poly, radius, group.end_only ? 2 : 3);
         if (pts.rows() < 8) return std::nullopt;
         return MakeTemplate(*view[k.frame], pts);
       };
