@@ -197,6 +197,28 @@ TEST_F(ExtractClipTest, SpineboyWalkMp4InChunksTrackedWithinBound) {
   constexpr double kLkMeanBoundPx = 6.5;
   EXPECT_LT(lk, kLkMeanBoundPx);
   EXPECT_LT(lk, ip);
+
+  // The paper's tracker through the same path: below the baseline, and the
+  // tracked outlines come back per frame for the overlay.
+  std::vector<v1::ClipChunk> contour = {Header("contour")};
+  AddVideo(mp4, 64 << 10, &contour);
+  contour.push_back(Json(a));
+  const Outcome oc = Call(contour);
+  ASSERT_TRUE(oc.status.ok()) << oc.status.error_message();
+  auto cs = FromProto(oc.last.sequence());
+  ASSERT_TRUE(cs.ok()) << cs.status();
+  const double ce = MeanError(*cs, truth->points, a);
+  std::printf("ExtractClip spineboy_walk mp4, keyframes every 15: contour mean %.2f px\n", ce);
+  // Measured 2026-12-15: contour 2.96 px; bound with 50% margin.
+  constexpr double kContourMeanBoundPx = 4.5;
+  EXPECT_LT(ce, kContourMeanBoundPx);
+  EXPECT_LT(ce, lk);
+  ASSERT_EQ(oc.last.curves_size(), 60);
+  int drawn = 0;
+  for (const auto& frame : oc.last.curves()) {
+    for (const auto& line : frame.curves()) drawn += line.xy_size() >= 4;
+  }
+  EXPECT_GE(drawn, 60) << "every frame should carry at least one outline polyline";
 }
 
 TEST_F(ExtractClipTest, BadUploadsAreRejectedClearlyAndTheServiceStaysUp) {
