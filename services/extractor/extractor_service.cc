@@ -40,6 +40,9 @@ grpc::Status ExtractorService::ExtractClip(
       return ToGrpcStatus(st);
     }
   }
+  // A client that cancelled mid-upload also ends the read loop: do not
+  // track a partial clip for nobody.
+  if (auto st = CheckAlive(context, "receiving the clip"); !st.ok()) return ToGrpcStatus(st);
   // Progress as the core reports it (its stage names); at most one message
   // per frame and stage, so a slow client does not stall on many.
   int last_done = -1;
