@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -296,6 +297,40 @@ TEST_F(ExtractClipTest, BadUploadsAreRejectedClearlyAndTheServiceStaysUp) {
     EXPECT_EQ(e.path().filename().string().rfind("toonstyle-clip-", 0), std::string::npos)
         << e.path();
   }
+}
+
+// The client gets CANCELLED at once; the server stops at its tracker's next
+// progress call (per segment for contour) and keeps serving.
+TEST_F(ExtractClipTest, ClientCancelEndsTheCallAndTheServiceStaysUp) {
+  const std::string dir = TOONSTYLE_SHARED_FILE("data/clips/spineboy_walk");
+  const std::string mp4 = ReadAll(fs::path(dir) / "clip.mp4");
+  tracking::Annotations a;
+  tracking::Keyframe k;
+  k.points = Eigen::MatrixXd::Constant(kNumJoints, 2, 320.0);
+  a.keyframes.push_back(k);
+  grpc::ClientContext ctx;
+  auto stream = stub_->ExtractClip(&ctx);
+  std::vector<v1::ClipChunk> chunks = {Header("contour")};
+  AddVideo(mp4, 64 << 10, &chunks);
+  chunks.push_back(Json(a));
+  for (const auto& c : chunks) ASSERT_TRUE(stream->Write(c));
+  stream->WritesDone();
+  v1::ExtractProgress p;
+  bool tracking_started = false;
+  while (stream->Read(&p)) {
+    if (p.stage() != "decoding") {
+      tracking_started = true;
+      ctx.TryCancel();
+      break;
+    }
+  }
+  EXPECT_TRUE(tracking_started);
+  const auto cancelled_at = std::chrono::steady_clock::now();
+  while (stream->Read(&p)) {
+  }
+  EXPECT_EQ(stream->Finish().error_code(), grpc::StatusCode::CANCELLED);
+  EXPECT_LT(std::chrono::steady_clock::now() - cancelled_at, std::chrono::seconds(2));
+  ExpectStillServing(mp4);
 }
 
 TEST_F(ExtractClipTest, LimitsAreResourceExhausted) {
