@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <opencv2/imgproc.hpp>
 
 #include "core/raster/video.h"
@@ -80,6 +81,71 @@ TEST(VideoClip, NotAVideoTruncatedAndEmptyAreInvalidArgument) {
   EXPECT_EQ(ReadVideoClip("/nonexistent/clip.mp4").status().code(),
             absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(LeftoverTempDirs(), before);
+}
+
+uint32_t Be32(const std::string& b, size_t at) {
+  return (uint32_t{static_cast<uint8_t>(b[at])} << 24) |
+         (uint32_t{static_cast<uint8_t>(b[at + 1])} << 16) |
+         (uint32_t{static_cast<uint8_t>(b[at + 2])} << 8) | uint32_t{static_cast<uint8_t>(b[at + 3])};
+}
+void PutBe32(std::string* b, size_t at, uint32_t v) {
+  for (int i = 0; i < 4; ++i) (*b)[at + i] = static_cast<char>((v >> (24 - 8 * i)) & 0xff);
+}
+
+// Adds `delta` to every chunk offset (stco) in the boxes of b[begin, end).
+void ShiftChunkOffsets(std::string* b, size_t begin, size_t end, uint32_t delta) {
+  for (size_t at = begin; at + 8 <= end;) {
+    const uint32_t size = Be32(*b, at);
+    const std::string type = b->substr(at + 4, 4);
+    if (size < 8 || at + size > end) return;
+    if (type == "trak" || type == "mdia" || type == "minf" || type == "stbl") {
+      ShiftChunkOffsets(b, at + 8, at + size, delta);
+    } else if (type == "stco") {
+      const uint32_t count = Be32(*b, at + 12);
+      for (uint32_t i = 0; i < count; ++i) {
+        const size_t e = at + 16 + 4 * i;
+        PutBe32(b, e, Be32(*b, e) + delta);
+      }
+    }
+    at += size;
+  }
+}
+
+// The MP4 with its index (moov) moved before the frame data, as a
+// "faststart" file is: a cut then keeps the index but loses frames.
+std::string Faststart(const std::string& mp4) {
+  std::map<std::string, std::pair<size_t, size_t>> boxes;  // type -> (offset, size)
+  std::vector<std::string> order;
+  for (size_t at = 0; at + 8 <= mp4.size();) {
+    const uint32_t size = Be32(mp4, at);
+    if (size < 8) break;
+    const std::string type = mp4.substr(at + 4, 4);
+    boxes[type] = {at, size};
+    order.push_back(type);
+    at += size;
+  }
+  EXPECT_TRUE(boxes.count("moov") && boxes.count("mdat")) << "unexpected MP4 layout";
+  std::string moov = mp4.substr(boxes["moov"].first, boxes["moov"].second);
+  ShiftChunkOffsets(&moov, 8, moov.size(), static_cast<uint32_t>(moov.size()));
+  std::string out;
+  for (const auto& t : order) {
+    if (t == "moov") continue;
+    if (t == "mdat") out += moov;
+    out += mp4.substr(boxes[t].first, boxes[t].second);
+  }
+  return out;
+}
+
+TEST(VideoClip, TruncatedFaststartMp4IsInvalidArgumentNamingTheFrameCounts) {
+  const std::string fast = Faststart(SquareMp4(12));
+  auto whole = DecodeVideoClip(fast);
+  ASSERT_TRUE(whole.ok()) << whole.status();  // the rearranged file is valid
+  ASSERT_EQ(whole->frames.size(), 12u);
+  // The first (key) frame is most of the data; cut into the last few.
+  auto cut = DecodeVideoClip(fast.substr(0, fast.size() - 150));
+  EXPECT_EQ(cut.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(cut.status().message()),
+              HasSubstr("truncated or corrupt: the container declares 12 frames"));
 }
 
 TEST(VideoClip, LimitsAreResourceExhaustedAndProgressCancels) {
