@@ -270,7 +270,10 @@ int RunExtract(const Endpoints& ep, const ArgList& argv) {
     if (auto st = WriteOverlay(*overlay, clip_path, frames, *last, *annotations); !st.ok()) {
       return Fail(cmd, st);
     }
-    std::printf("%s: overlay\n", overlay->c_str());
+    std::printf("%s: overlay%s\n", overlay->c_str(),
+                last->curves_omitted() ? " (key points only: the service left the outline curves "
+                                         "out, too large for one message)"
+                                       : "");
   }
   return 0;
 }

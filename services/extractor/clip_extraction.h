@@ -43,6 +43,9 @@ struct ClipLimits {
   int64_t max_upload_bytes = int64_t{1} << 30;
   // Most bytes of decoded frames held for the tracker (frames x w x h x 3).
   int64_t max_decoded_bytes = int64_t{2} << 30;
+  // Most bytes of outline curves sent in the last message (beyond it they
+  // are left out, `curves_omitted`), well under the default 64 MiB message.
+  int64_t max_curve_bytes = int64_t{16} << 20;
 };
 
 class ClipExtraction {

@@ -70,13 +70,21 @@ grpc::Status ExtractorService::ExtractClip(
   last.set_frames_total(seq.num_frames());
   last.set_stage("done");
   ToProto(seq, last.mutable_sequence());
+  int64_t curve_bytes = 0;
   for (const auto& frame : result->curves) {
-    v1::FrameCurves* fc = last.add_curves();
-    for (const Eigen::MatrixXd& c : frame) {
-      v1::Polyline* line = fc->add_curves();
-      for (int i = 0; i < c.rows(); ++i) {
-        line->add_xy(c(i, 0));
-        line->add_xy(c(i, 1));
+    for (const Eigen::MatrixXd& c : frame) curve_bytes += static_cast<int64_t>(c.size()) * 8;
+  }
+  if (curve_bytes > limits_.max_curve_bytes) {
+    last.set_curves_omitted(true);
+  } else {
+    for (const auto& frame : result->curves) {
+      v1::FrameCurves* fc = last.add_curves();
+      for (const Eigen::MatrixXd& c : frame) {
+        v1::Polyline* line = fc->add_curves();
+        for (int i = 0; i < c.rows(); ++i) {
+          line->add_xy(c(i, 0));
+          line->add_xy(c(i, 1));
+        }
       }
     }
   }

@@ -220,6 +220,17 @@ TEST_F(ExtractClipTest, SpineboyWalkMp4InChunksTrackedWithinBound) {
     for (const auto& line : frame.curves()) drawn += line.xy_size() >= 4;
   }
   EXPECT_GE(drawn, 60) << "every frame should carry at least one outline polyline";
+  EXPECT_FALSE(oc.last.curves_omitted());
+
+  // Curves beyond the message budget are left out, and said so.
+  ClipLimits small;
+  small.max_curve_bytes = 1000;
+  Start(small);
+  const Outcome omitted = Call(contour);
+  ASSERT_TRUE(omitted.status.ok()) << omitted.status.error_message();
+  EXPECT_EQ(omitted.last.curves_size(), 0);
+  EXPECT_TRUE(omitted.last.curves_omitted());
+  EXPECT_EQ(omitted.last.sequence().num_frames(), 60);
 }
 
 TEST_F(ExtractClipTest, BadUploadsAreRejectedClearlyAndTheServiceStaysUp) {
