@@ -146,6 +146,24 @@ TEST(Annotations, ParseErrorsNameTheField) {
       ParseAnnotationsJson(R"({"keyframes": [{"frame": 0, "limbs": 3, "points": )" + points + "}]}")
           .status(),
       "keyframes[0].limbs: expected an object");
+  ExpectInvalid(ParseAnnotationsJson(R"({"keyframes": [{"points": )" + points + "}]}").status(),
+                "keyframes[0].frame: missing");
+  ExpectInvalid(ParseAnnotationsJson(R"({"keyframes": [{"frame": 0, "points": 5}]})").status(),
+                "keyframes[0].points: expected 17 entries");
+  ExpectInvalid(ParseAnnotationsJson(Broken("null", "[1, 2, 3]")).status(),
+                "keyframes[1].points[9] (neck): expected [x, y] numbers");
+  ExpectInvalid(ParseAnnotationsJson(R"({"keyframes": [{"frame": 0, "points": )" + points +
+                                     R"(, "limbs": {"l_shin": 7}}]})")
+                    .status(),
+                "keyframes[0].limbs.l_shin: expected an object");
+  ExpectInvalid(ParseAnnotationsJson(R"({"keyframes": [{"frame": 0, "points": )" + points +
+                                     R"(, "limbs": {"l_shin": {}}}]})")
+                    .status(),
+                "keyframes[0].limbs.l_shin.outline: missing");
+  ExpectInvalid(ParseAnnotationsJson(R"({"keyframes": [{"frame": 0, "points": )" + points +
+                                     R"(, "limbs": {"l_shin": {"outline": [[[0,0]], [[1,1],[2,2]]]}}}]})")
+                    .status(),
+                "keyframes[0].limbs.l_shin.outline[0]: is 1 by 2; expected >= 2 points");
   ExpectInvalid(ParseAnnotationsJson(Broken("\"calibration\"", "\"calib\"")).status(),
                 "keyframes[1].limbs.r_forearm.calib: unknown field");
   ExpectInvalid(ParseAnnotationsJson(Broken("\"outline\"", "\"outlines\"")).status(),
