@@ -117,14 +117,17 @@ Eigen::MatrixXd RegionAround(const cv::Mat& mask, const Eigen::MatrixXd& polylin
 }
 
 double SimilarityError(const RegionTemplate& region, const FrameFeatures& frame,
-                       const Similarity& s) {
+                       const Similarity& s, int level) {
   const int n = static_cast<int>(region.points.rows());
   if (n == 0) return 0;
+  level = std::clamp(level, 0, 2);
+  const cv::Mat& image = level == 0 ? frame.color : frame.coarse[level - 1];
+  const double scale = 1 << level;
   double sum = 0;
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector2d y = s.Apply(region.points.row(i).transpose());
+    const Eigen::Vector2d y = s.Apply(region.points.row(i).transpose()) / scale;
     Eigen::Vector3d c;
-    SampleColor(frame, y.x(), y.y(), &c, nullptr, nullptr);
+    SampleColorImage(image, y.x(), y.y(), &c, nullptr, nullptr);
     sum += (c - region.colors.row(i).transpose()).squaredNorm();
   }
   return std::sqrt(sum / (3.0 * n));

@@ -62,8 +62,9 @@ Eigen::MatrixXd RegionAround(const cv::Mat& mask, const Eigen::MatrixXd& polylin
 Similarity FitSimilarity(const RegionTemplate& region, const FrameFeatures& frame,
                          const Similarity& init, double* rms = nullptr);
 
-// The RMS colour error of `s` on the finest level.
+// The RMS colour error of `s` on pyramid level `level` (0 = finest, 1 and
+// 2 the coarse copies, where a guess a few pixels off still scores well).
 double SimilarityError(const RegionTemplate& region, const FrameFeatures& frame,
-                       const Similarity& s);
+                       const Similarity& s, int level = 0);
 
 }  // namespace toonstyle::tracking

@@ -95,30 +95,123 @@ Eigen::MatrixXd LimbRegion(const SplineBasis& basis, const LimbCurves& c) {
   return pts;
 }
 
+// RMS colour error added to twice the previous frame's before a region fit
+// counts as lost.
+constexpr double kLostMargin = 0.03;
+// Half-size (px) of the translation search for a lost region.
+constexpr double kSearchRadius = 96.0;
+
+// The translation of `s` (rotation kept) within kSearchRadius px that
+// matches the region best on the coarsest level (4 px steps, at most 200
+// of the region's samples).
+Similarity SearchTranslation(const RegionTemplate& region, const FrameFeatures& frame,
+                             const Similarity& s) {
+  const int n = static_cast<int>(region.points.rows());
+  const int stride = std::max(1, n / 200);
+  const cv::Mat& image = frame.coarse[1];
+  Similarity best = s;
+  double best_error = std::numeric_limits<double>::infinity();
+  for (double dy = -kSearchRadius; dy <= kSearchRadius; dy += 4.0) {
+    for (double dx = -kSearchRadius; dx <= kSearchRadius; dx += 4.0) {
+      Similarity c = s;
+      c.t += Eigen::Vector2d(dx, dy);
+      double e = 0;
+      for (int i = 0; i < n; i += stride) {
+        const Eigen::Vector2d y = c.Apply(region.points.row(i).transpose()) / 4.0;
+        Eigen::Vector3d col;
+        SampleColorImage(image, y.x(), y.y(), &col, nullptr, nullptr);
+        e += (col - region.colors.row(i).transpose()).squaredNorm();
+      }
+      if (e < best_error) {
+        best_error = e;
+        best = c;
+      }
+    }
+  }
+  return best;
+}
+
 // Similarities carrying `region` (sampled in keyframe `from`) to each frame
-// from `from` towards `to` (inclusive), each fitted from the previous one or
-// its constant-velocity extrapolation, whichever fits better to start with.
+// from `from` towards `to` (inclusive). Each frame's fit starts from the
+// best (by the colour error on the half-resolution copy) of: the previous
+// frame's similarity, its constant-velocity extrapolation, and on the first
+// frame (where there is no velocity yet) the translation interpolated
+// linearly towards `end_shift` (the region's displacement between the two
+// keyframes from their key points; NaN when unknown), and with `body` (the
+// torso's similarities, same frames) the torso's displacement of the
+// region. With `search`, a fit that matches much worse than the previous
+// frame's triggers a translation search on the coarsest level
+// (SearchTranslation) and is refitted from there; only the torso and head
+// search (limbs have look-alike twins, left and right, to latch onto).
 std::vector<Similarity> Propagate(const RegionTemplate& region,
                                   const std::vector<const FrameFeatures*>& frames, int from,
-                                  int to) {
+                                  int to, const Eigen::Vector2d& end_shift, bool search,
+                                  const std::vector<Similarity>* body) {
   const int step = to >= from ? 1 : -1;
+  const int span = std::abs(to - from);
   std::vector<Similarity> out(frames.size());
   Similarity prev, prev2;
   prev.center = prev2.center = region.center;
   out[from] = prev;
+  double prev_rms = 0;  // the keyframe matches itself
   for (int f = from + step; f != to + step; f += step) {
-    Similarity pred = prev;
-    pred.a = 2 * prev.a - prev2.a;
-    pred.b = 2 * prev.b - prev2.b;
-    pred.t = 2 * prev.t - prev2.t;
-    const Similarity& init =
-        SimilarityError(region, *frames[f], pred) < SimilarityError(region, *frames[f], prev) ? pred
-                                                                                              : prev;
+    std::vector<Similarity> candidates = {prev, prev};
+    candidates[1].a = 2 * prev.a - prev2.a;
+    candidates[1].b = 2 * prev.b - prev2.b;
+    candidates[1].t = 2 * prev.t - prev2.t;
+    if (body != nullptr && !body->empty()) {
+      // Moving with the body: the torso's displacement of the region's centre.
+      candidates.push_back(prev);
+      candidates.back().t = (*body)[f].Apply(region.center) - region.center;
+    }
+    if (f == from + step && end_shift.allFinite() && span > 0) {
+      candidates.push_back(prev);
+      candidates.back().t = end_shift * (static_cast<double>(std::abs(f - from)) / span);
+    }
+    int best = 0;
+    double best_error = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
+      const double e = SimilarityError(region, *frames[f], candidates[i], 1);
+      if (e < best_error) {
+        best_error = e;
+        best = i;
+      }
+    }
+    double rms = 0;
+    Similarity fit = FitSimilarity(region, *frames[f], candidates[best], &rms);
+    // Lost (the colours match much worse than on the previous frame, as in
+    // a fast jump): search translations on the coarsest level and refit.
+    if (search && rms > 2.0 * prev_rms + kLostMargin) {
+      double search_rms = 0;
+      const Similarity found =
+          FitSimilarity(region, *frames[f], SearchTranslation(region, *frames[f], fit), &search_rms);
+      if (search_rms < rms) {
+        fit = found;
+        rms = search_rms;
+      }
+    }
+    prev_rms = rms;
     prev2 = prev;
-    prev = FitSimilarity(region, *frames[f], init);
+    prev = fit;
     out[f] = prev;
   }
   return out;
+}
+
+// Mean of the finite key points `joints` of `b` minus that of `a` (NaN when
+// either has none).
+Eigen::Vector2d Shift(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
+                      const std::vector<int>& joints) {
+  Eigen::Vector2d sa = Eigen::Vector2d::Zero(), sb = Eigen::Vector2d::Zero();
+  int n = 0;
+  for (int j : joints) {
+    if (!Finite(a, j) || !Finite(b, j)) continue;
+    sa += Point(a, j);
+    sb += Point(b, j);
+    ++n;
+  }
+  if (n == 0) return Eigen::Vector2d::Constant(kNaN);
+  return (sb - sa) / n;
 }
 
 // Image regions tracked by a similarity, each carrying some key points: the
@@ -132,13 +225,15 @@ struct RegionGroup {
   double radius;               // share of the chain's length
   bool end_only;               // region around the chain's last point only
   std::vector<int> estimates;  // key points carried
+  bool body = false;           // the torso: tracked first, searched when lost
 };
 
 const std::vector<RegionGroup>& RegionGroups() {
   static const auto* groups = new std::vector<RegionGroup>{
       {{std::begin(kTorsoJoints), std::end(kTorsoJoints)}, 0.25, false,
        {Index(Joint::kPelvis), Index(Joint::kSpine), Index(Joint::kThorax), Index(Joint::kNeck),
-        Index(Joint::kRHip), Index(Joint::kLHip), Index(Joint::kLShoulder), Index(Joint::kRShoulder)}},
+        Index(Joint::kRHip), Index(Joint::kLHip), Index(Joint::kLShoulder), Index(Joint::kRShoulder)},
+       true},
       {{Index(Joint::kNeck), Index(Joint::kHead)}, 0.6, false, {Index(Joint::kHead)}},
       {{Index(Joint::kLElbow), Index(Joint::kLWrist)}, 0.35, true, {Index(Joint::kLWrist)}},
       {{Index(Joint::kRElbow), Index(Joint::kRWrist)}, 0.35, true, {Index(Joint::kRWrist)}},
@@ -339,9 +434,10 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
     const KeyState* ka = seg.a >= 0 ? &keys[seg.a] : nullptr;
     const KeyState* kb = seg.b >= 0 ? &keys[seg.b] : nullptr;
     std::mutex mu;
-    // Tasks: the limbs, then the regions of RegionGroups().
-    const int tasks = kNumLimbs + static_cast<int>(RegionGroups().size());
-    ParallelFor(tasks, options_.threads, [&](int task) {
+    // Tasks: the limbs, then the regions of RegionGroups(). The torso goes
+    // first, alone: the others take its motion as a candidate.
+    std::vector<Similarity> body_fwd, body_bwd;
+    auto run = [&](int task) {
       if (task < kNumLimbs) {
         const int l = task;
         const KeyLimb* la = ka && ka->limbs[l] ? &*ka->limbs[l] : nullptr;
@@ -350,12 +446,20 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
         std::vector<LimbCurves> fwd(T + 1), bwd(T + 1);
         if (la) {
           const RegionTemplate r = MakeTemplate(*frames[0], LimbTemplatePoints(basis_, la->curves, *ka, LimbBones()[l]));
-          const std::vector<Similarity> s = Propagate(r, frames, 0, T);
+          const std::vector<Similarity> s = Propagate(
+              r, frames, 0, T,
+              kb ? Shift(ka->points, kb->points, {LimbBones()[l].proximal, LimbBones()[l].distal})
+                 : Eigen::Vector2d::Constant(kNaN),
+              false, &body_fwd);
           for (int f = 0; f <= T; ++f) fwd[f] = Transform(la->curves, s[f]);
         }
         if (lb) {
           const RegionTemplate r = MakeTemplate(*frames[T], LimbTemplatePoints(basis_, lb->curves, *kb, LimbBones()[l]));
-          const std::vector<Similarity> s = Propagate(r, frames, T, 0);
+          const std::vector<Similarity> s = Propagate(
+              r, frames, T, 0,
+              ka ? Shift(kb->points, ka->points, {LimbBones()[l].proximal, LimbBones()[l].distal})
+                 : Eigen::Vector2d::Constant(kNaN),
+              false, &body_bwd);
           for (int f = 0; f <= T; ++f) bwd[f] = Transform(lb->curves, s[f]);
         }
         std::vector<LimbCurves> solved(T + 1);
@@ -420,8 +524,18 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
       std::optional<RegionTemplate> ra = ka ? region_of(*ka) : std::nullopt;
       std::optional<RegionTemplate> rb = kb ? region_of(*kb) : std::nullopt;
       std::vector<Similarity> sa, sb;
-      if (ra) sa = Propagate(*ra, frames, 0, T);
-      if (rb) sb = Propagate(*rb, frames, T, 0);
+      if (ra) {
+        sa = Propagate(*ra, frames, 0, T,
+                       kb ? Shift(ka->points, kb->points, group.chain) : Eigen::Vector2d::Constant(kNaN),
+                       group.body, group.body ? nullptr : &body_fwd);
+        if (group.body) body_fwd = sa;
+      }
+      if (rb) {
+        sb = Propagate(*rb, frames, T, 0,
+                       ka ? Shift(kb->points, ka->points, group.chain) : Eigen::Vector2d::Constant(kNaN),
+                       group.body, group.body ? nullptr : &body_bwd);
+        if (group.body) body_bwd = sb;
+      }
       std::lock_guard<std::mutex> lock(mu);
       for (int f = 0; f <= T; ++f) {
         const double tau = T > 0 ? static_cast<double>(f) / T : 0.0;
@@ -437,7 +551,12 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
           }
         }
       }
-    });
+    };
+    run(kNumLimbs);  // RegionGroups()[0], the torso
+    std::vector<int> rest;
+    for (int t = 0; t < kNumLimbs + static_cast<int>(RegionGroups().size()); ++t)
+      if (t != kNumLimbs) rest.push_back(t);
+    ParallelFor(static_cast<int>(rest.size()), options_.threads, [&](int i) { run(rest[i]); });
     // A frame shared by two segments (a keyframe) is summed twice; that is
     // an average of equal-weight estimates, and annotated points override it.
     for (int f = 0; f < seg.lo; ++f) features[f].reset();
