@@ -2,7 +2,7 @@
 toonstyle_add_test(toonstyle_integration_test
   SOURCES services_test.cc cluster.cc
   DEPS toonstyle::proto toonstyle::service_common toonstyle::io toonstyle::sample
-       toonstyle::skeleton ${OpenCV_LIBS})
+       toonstyle::skeleton toonstyle::tracking ${OpenCV_LIBS})
 target_include_directories(toonstyle_integration_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(toonstyle_integration_test PRIVATE
   TOONSTYLE_EXTRACTOR_BIN="$<TARGET_FILE:toonstyle-extractor>"

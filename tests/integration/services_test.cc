@@ -14,8 +14,10 @@
 #include <thread>
 
 #include "core/io/bvh_import.h"
+#include "core/io/rig_clip.h"
 #include "core/sample/motion_generator.h"
 #include "core/skeleton/sequence_io.h"
+#include "core/tracking/annotations.h"
 #include "services/common/convert.h"
 #include "tests/integration/cluster.h"
 #include "tests/support/shared_data.h"
@@ -149,6 +151,66 @@ TEST(ServicesEndToEnd, BandaiClipsFlowThroughTheCli) {
                     "--from", styles[0], "--to", styles[1], "-o", out.string()});
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("no-such-model"), std::string::npos) << r.output;
+  for (const char* s : {"extractor", "model", "renderer"}) EXPECT_TRUE(cluster.Alive(s)) << s;
+  ExpectCleanStop(cluster);
+}
+
+// Issue 9's loop: cartoon clips (mp4) with keyframes every 15 frames go in
+// through `toonstyle extract`, the sequences (and an overlay video) come out,
+// train with Bandai clips of the same motions and translate like any other;
+// a file that is not a video is a clear error and the services stay up.
+TEST(ServicesEndToEnd, CartoonClipsExtractedThroughTheCliTrainAndTranslate) {
+  const std::string clips = TOONSTYLE_SHARED_FILE("data/clips");
+  const std::string bandai = TOONSTYLE_SHARED_FILE("data/bandai1");
+  ServiceCluster cluster(WorkDir("extract"));
+  std::string error;
+  ASSERT_TRUE(cluster.Start(&error)) << error;
+  std::vector<std::string> add = {"dataset", "add", "cartoon", "--create"};
+  for (const std::string motion : {"walk", "run"}) {
+    const fs::path dir = fs::path(clips) / ("spineboy_" + motion);
+    auto truth = io::ReadRigClip(dir, fs::path(clips) / "keypoints17_map.json");
+    ASSERT_TRUE(truth.ok()) << truth.status();
+    const fs::path keys = cluster.work() / (motion + "_keys.json");
+    std::ofstream(keys) << tracking::AnnotationsToJson(tracking::KeyframesFromTruth(truth->points, 15));
+    const fs::path out = cluster.work() / ("spineboy_" + motion + ".json");
+    const fs::path overlay = cluster.work() / ("spineboy_" + motion + "_overlay.mp4");
+    auto r = Cli(cluster, {"extract", (dir / "clip.mp4").string(), "--annotations", keys.string(),
+                           "-o", out.string(), "--tracker", "lk", "--overlay", overlay.string(),
+                           "--character", "spineboy", "--class", motion});
+    ASSERT_EQ(r.exit_code, 0) << r.output << cluster.Logs("extractor");
+    auto seq = ReadSequenceFile(out);
+    ASSERT_TRUE(seq.ok()) << seq.status();
+    EXPECT_EQ(seq->num_frames(), truth->num_frames());
+    EXPECT_EQ(seq->character, "spineboy");
+    EXPECT_EQ(seq->motion_class, motion);
+    EXPECT_EQ(CountVideoFrames(overlay), truth->num_frames());
+    add.push_back(out.string());
+    for (const char* style : {"active", "angry"}) {
+      add.push_back((fs::path(bandai) / ("dataset-1_" + motion + "_" + style + "_001.bvh")).string());
+    }
+  }
+  auto r = Cli(cluster, add);
+  ASSERT_EQ(r.exit_code, 0) << r.output << cluster.Logs("model");
+  r = Cli(cluster, {"train", "--dataset", "cartoon", "--model", "cartoon", "--rank", "12",
+                    "--max-iter", "60"});
+  ASSERT_EQ(r.exit_code, 0) << r.output << cluster.Logs("model");
+  const fs::path src = cluster.work() / "spineboy_walk.json";
+  const fs::path out = cluster.work() / "spineboy_walk_active.json";
+  r = Cli(cluster, {"translate", "--model", "cartoon", "--source", src.string(), "--from",
+                    "spineboy", "--to", "active", "-o", out.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.output << cluster.Logs("model");
+  auto translated = ReadSequenceFile(out);
+  ASSERT_TRUE(translated.ok()) << translated.status();
+  EXPECT_EQ(translated->num_frames(), 60);
+  EXPECT_EQ(translated->character, "active");
+
+  const fs::path junk = cluster.work() / "junk.mp4";
+  std::ofstream(junk) << std::string(10000, 'j');
+  r = Cli(cluster, {"extract", junk.string(), "--annotations",
+                    (cluster.work() / "walk_keys.json").string(), "-o",
+                    (cluster.work() / "junk.json").string(), "--tracker", "lk"});
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("not a video"), std::string::npos) << r.output;
   for (const char* s : {"extractor", "model", "renderer"}) EXPECT_TRUE(cluster.Alive(s)) << s;
   ExpectCleanStop(cluster);
 }
