@@ -134,10 +134,8 @@ absl::Status ClipExtraction::AcceptKeyframe(const v1::KeyframeAnnotation& key) {
         "not annotated)",
         index, key.points_size()));
   }
-  for (const auto& k : keys_) {
-    if (k.frame == index) {
-      return absl::InvalidArgumentError(absl::StrFormat("keyframe %d is annotated twice", index));
-    }
+  if (!key_frames_.insert(index).second) {
+    return absl::InvalidArgumentError(absl::StrFormat("keyframe %d is annotated twice", index));
   }
   if (auto st = CountBytes(key.ByteSizeLong(), "keyframe"); !st.ok()) return st;
   tracking::Keyframe k;

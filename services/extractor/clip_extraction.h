@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -92,6 +93,7 @@ class ClipExtraction {
   tracking::Clip clip_;   // frames as they come (Source::kFrames)
   std::string video_;     // the video file (Source::kVideo)
   std::vector<tracking::Keyframe> keys_;              // from KeyframeAnnotation chunks
+  std::set<int> key_frames_;                          // their frame indices
   std::optional<tracking::Annotations> json_annotations_;
 };
 

@@ -94,6 +94,35 @@ TEST(ClipExtraction, ProtocolViolationsAreInvalidArgument) {
               HasSubstr("keyframes[0].frame: 9 is outside the clip's frames [0, 1)"));
 }
 
+TEST(ClipExtraction, AnnotationsComeOnceAndOneWay) {
+  ClipExtraction twice;
+  ASSERT_TRUE(twice.Accept(HeaderChunk()).ok());
+  ASSERT_TRUE(twice.Accept(KeyChunk(3, 1.0)).ok());
+  EXPECT_THAT(std::string(twice.Accept(KeyChunk(3, 2.0)).message()),
+              HasSubstr("keyframe 3 is annotated twice"));
+  v1::ClipChunk json;
+  json.set_annotations_json(R"({"keyframes": []})");
+  EXPECT_THAT(std::string(twice.Accept(json).message()), HasSubstr("not both"));
+
+  ClipExtraction doc;
+  ASSERT_TRUE(doc.Accept(HeaderChunk()).ok());
+  EXPECT_THAT(std::string(doc.Accept(json).message()),
+              HasSubstr("annotations_json: keyframes: empty"));
+  tracking::Annotations a;
+  a.keyframes.push_back({});
+  a.keyframes[0].frame = 1;
+  a.keyframes[0].points = Eigen::MatrixXd::Constant(kNumJoints, 2, 4.0);
+  json.set_annotations_json(tracking::AnnotationsToJson(a));
+  ASSERT_TRUE(doc.Accept(json).ok());
+  EXPECT_THAT(std::string(doc.Accept(json).message()), HasSubstr("not both"));
+  EXPECT_THAT(std::string(doc.Accept(KeyChunk(0, 1.0)).message()),
+              HasSubstr("already came as annotations_json"));
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(doc.Accept(FrameChunk(8, 8)).ok());
+  auto r = doc.Finish(nullptr);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_DOUBLE_EQ(r->sequence.points(2, 5), 4.0);
+}
+
 TEST(ClipExtraction, HeaderSizeMustMatchFrames) {
   ClipExtraction x;
   v1::ClipChunk h = HeaderChunk();
