@@ -39,7 +39,8 @@ constexpr char kExtractUsage[] =
     "  CLIP.mp4        a video file (MP4, MOV, MKV, WebM, AVI), uploaded in chunks\n"
     "  FRAMES_DIR      a folder of PNG/JPEG frames, in file name order\n"
     "  --annotations   the keyframe annotations (JSON)\n"
-    "  --tracker T     interpolate (default), lk, or contour\n"
+    "  --tracker T     contour (default: the paper's tracker), lk (Lucas-Kanade\n"
+    "                  baseline) or interpolate (linear between keyframes)\n"
     "  --overlay F     also write F (.mp4 or .gif): the clip with the tracked key\n"
     "                  points (green = confident ... red = not), bones and limb\n"
     "                  outlines drawn over it; keyframes ringed\n"
@@ -229,7 +230,7 @@ int RunExtract(const Endpoints& ep, const ArgList& argv) {
   header.set_character(args->GetOr("character", ""));
   header.set_motion_class(args->GetOr("class", ""));
   header.set_fps(*fps);
-  header.set_tracker(args->GetOr("tracker", "interpolate"));
+  header.set_tracker(args->GetOr("tracker", "contour"));
   ChunkSource source(header, clip_path, frames, *text);
 
   ExtractorClient extractor(ep.extractor, ep.timeout_s);
