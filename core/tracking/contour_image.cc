@@ -32,25 +32,38 @@ Cell MakeCell(int cols, int rows, double x, double y) {
 
 FrameFeatures ComputeFeatures(const cv::Mat& bgr, const FeatureOptions& options) {
   FrameFeatures f;
-  cv::Mat fl;
+  ComputeFeaturesInto(bgr, &f, options);
+  return f;
+}
+
+void ComputeFeaturesInto(const cv::Mat& bgr, FrameFeatures* out, const FeatureOptions& options) {
+  FrameFeatures& f = *out;
+  // Scratch buffers kept per thread: fresh large allocations are mapped
+  // and faulted in page by page, which cost more than the filters here.
+  thread_local cv::Mat fl, gx, gy, mag;
   bgr.convertTo(fl, CV_32FC3, 1.0 / 255.0);
   if (options.color_sigma > 0) {
     cv::GaussianBlur(fl, f.color, cv::Size(0, 0), options.color_sigma);
   } else {
     f.color = fl;
   }
-  cv::Mat gx, gy;
   cv::Sobel(f.color, gx, CV_32F, 1, 0, 3, 0.125);
   cv::Sobel(f.color, gy, CV_32F, 0, 1, 3, 0.125);
-  cv::Mat mag2 = gx.mul(gx) + gy.mul(gy);  // 3 channels
-  std::vector<cv::Mat> ch;
-  cv::split(mag2, ch);
-  cv::Mat mag;
-  cv::sqrt(ch[0] + ch[1] + ch[2], mag);
+  // Colour gradient magnitude, one pass (OpenCV's mul/split/sqrt
+  // expressions took 35 ms on a 640 x 640 frame).
+  mag.create(f.color.size(), CV_32F);
+  for (int y = 0; y < mag.rows; ++y) {
+    const cv::Vec3f* ax = gx.ptr<cv::Vec3f>(y);
+    const cv::Vec3f* ay = gy.ptr<cv::Vec3f>(y);
+    float* row_out = mag.ptr<float>(y);
+    for (int x = 0; x < mag.cols; ++x) {
+      row_out[x] = std::sqrt(ax[x].dot(ax[x]) + ay[x].dot(ay[x]));
+    }
+  }
   if (options.edge_sigma > 0) cv::GaussianBlur(mag, mag, cv::Size(0, 0), options.edge_sigma);
   // Percentile of the clearly non-zero values (the character's edges).
-  std::vector<float> v;
-  v.reserve(mag.total() / 8);
+  thread_local std::vector<float> v;
+  v.clear();
   for (int y = 0; y < mag.rows; ++y) {
     const float* row = mag.ptr<float>(y);
     for (int x = 0; x < mag.cols; ++x)
@@ -62,11 +75,10 @@ FrameFeatures ComputeFeatures(const cv::Mat& bgr, const FeatureOptions& options)
     std::nth_element(v.begin(), v.begin() + k, v.end());
     scale = std::max(1e-3f, v[k]);
   }
-  mag = mag * (1.0 / scale);
+  mag.convertTo(mag, CV_32F, 1.0 / scale);
   cv::min(mag, 1.0, f.edge);
   cv::pyrDown(f.color, f.coarse[0]);
   cv::pyrDown(f.coarse[0], f.coarse[1]);
-  return f;
 }
 
 void SampleColor(const FrameFeatures& f, double x, double y, Eigen::Vector3d* c,

@@ -33,6 +33,10 @@ struct FeatureOptions {
 
 // bgr: CV_8UC3.
 FrameFeatures ComputeFeatures(const cv::Mat& bgr, const FeatureOptions& options = {});
+// The same into `out`, reusing its buffers when they have the right size
+// (what a tracker does with the features of frames it is done with).
+void ComputeFeaturesInto(const cv::Mat& bgr, FrameFeatures* out,
+                         const FeatureOptions& options = {});
 
 // Bilinear colour at (x, y) (clamped to the image) and its derivatives;
 // dx, dy may be null.

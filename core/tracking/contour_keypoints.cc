@@ -74,8 +74,14 @@ Eigen::Vector2d Similarity::Apply(const Eigen::Vector2d& x) const {
   return Eigen::Vector2d(a * q.x() - b * q.y(), b * q.x() + a * q.y()) + center + t;
 }
 
-RegionTemplate MakeTemplate(const FrameFeatures& features, const Eigen::MatrixXd& points) {
+RegionTemplate MakeTemplate(const FrameFeatures& features, const Eigen::MatrixXd& all_points,
+                            int max_samples) {
   RegionTemplate r;
+  // Every k-th point: a few hundred samples fix four parameters well, and
+  // the fit's cost is linear in them.
+  const int stride = max_samples > 0 ? std::max<int>(1, (all_points.rows() + max_samples - 1) / max_samples) : 1;
+  Eigen::MatrixXd points((all_points.rows() + stride - 1) / stride, 2);
+  for (int i = 0, j = 0; i < all_points.rows(); i += stride, ++j) points.row(j) = all_points.row(i);
   r.points = points;
   r.colors.resize(points.rows(), 3);
   for (int i = 0; i < points.rows(); ++i) {

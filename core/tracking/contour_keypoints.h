@@ -47,8 +47,10 @@ struct RegionTemplate {
   Eigen::Vector2d center = Eigen::Vector2d::Zero();  // mean of points
 };
 
-// Samples `points` (#n by 2) in `features` (the centre is their mean).
-RegionTemplate MakeTemplate(const FrameFeatures& features, const Eigen::MatrixXd& points);
+// Samples `points` (#n by 2) in `features` (the centre is their mean);
+// with max_samples > 0, every k-th point so that at most that many remain.
+RegionTemplate MakeTemplate(const FrameFeatures& features, const Eigen::MatrixXd& points,
+                            int max_samples = 600);
 
 // Foreground pixels (mask CV_8U != 0) within `radius` px of the polyline
 // (#m >= 1 by 2), on a grid of `step` px; #n by 2.

@@ -382,13 +382,23 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
   if (height <= 0) height = 0.5 * clip.frames[0].rows;
 
   // Features on demand, dropped once no later interval needs them.
-  std::vector<std::unique_ptr<FrameFeatures>> features(n);
+  // Buffers of released frames are reused (fresh large allocations are
+  // slow to fault in).
+  std::vector<std::unique_ptr<FrameFeatures>> features(n), pool;
   auto ensure = [&](int lo, int hi) {
     std::vector<int> todo;
-    for (int f = lo; f <= hi; ++f)
-      if (!features[f]) todo.push_back(f);
+    for (int f = lo; f <= hi; ++f) {
+      if (features[f]) continue;
+      todo.push_back(f);
+      if (!pool.empty()) {
+        features[f] = std::move(pool.back());
+        pool.pop_back();
+      } else {
+        features[f] = std::make_unique<FrameFeatures>();
+      }
+    }
     ParallelFor(static_cast<int>(todo.size()), options_.threads, [&](int i) {
-      features[todo[i]] = std::make_unique<FrameFeatures>(ComputeFeatures(clip.frames[todo[i]]));
+      ComputeFeaturesInto(clip.frames[todo[i]], features[todo[i]].get());
     });
   };
   std::vector<const FrameFeatures*> view(n, nullptr);
@@ -559,7 +569,9 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
     ParallelFor(static_cast<int>(rest.size()), options_.threads, [&](int i) { run(rest[i]); });
     // A frame shared by two segments (a keyframe) is summed twice; that is
     // an average of equal-weight estimates, and annotated points override it.
-    for (int f = 0; f < seg.lo; ++f) features[f].reset();
+    for (int f = 0; f < seg.hi; ++f) {  // seg.hi starts the next segment
+      if (features[f]) pool.push_back(std::move(features[f]));
+    }
     if (progress && !progress(seg.hi + 1, n, "contour")) {
       return absl::CancelledError("contour tracking cancelled");
     }
