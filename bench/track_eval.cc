@@ -8,8 +8,11 @@
 //     points over the clip);
 //   - frames to fix: the share of frames in which some key point is off by
 //     more than 5% of that height (the paper's Fig. 4a measure);
-//   - fps: frames tracked per second of wall time (Track, whole clip), and
-//     for the contour tracker the feature stage's share measured apart.
+//   - fps: frames tracked per second of wall time (Track on the whole clip,
+//     2 threads for the contour tracker), and the contour tracker's feature
+//     stage (ComputeFeatures, one thread) timed apart per clip.
+// A spacing of n - 1 frames or more means keyframes on the first and the
+// last frame only (what evaluation.md has a user annotate).
 // Trackers: interpolate, lk, contour, contour without Eq. 1 (the sketch
 // ribbon term) and contour without the color penalty (the ablation).
 //
@@ -200,11 +203,15 @@ int main(int argc, char** argv) {
     const int n = static_cast<int>(clip.frames.size());
     const double height = Height(truth->points);
     // The contour tracker's feature stage alone (per frame).
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int f = 0; f < std::min(n, 10); ++f) tracking::ComputeFeatures(clip.frames[f]);
-    const double feature_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
-        std::min(n, 10);
+    // (Second pass over 10 frames into a reused buffer, as the tracker does.)
+    tracking::FrameFeatures scratch;
+    double feature_ms = 0;
+    for (int pass = 0; pass < 2; ++pass) {
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int f = 0; f < std::min(n, 10); ++f) tracking::ComputeFeaturesInto(clip.frames[f], &scratch);
+      feature_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
+                   std::min(n, 10);
+    }
     const Eigen::Vector3d bg = tracking::EstimateBackground(clip.frames[0]);
     std::printf("%s: %d frames %dx%d, character height %.1f px, background BGR (%.0f %.0f %.0f), "
                 "features %.1f ms/frame (one thread)\n",
@@ -217,7 +224,10 @@ int main(int argc, char** argv) {
                        0.0, std::nullopt};
     std::map<std::string, plot::Series> fix_series;
     for (int spacing : spacings) {
-      if (spacing >= n - 1) continue;  // no frame between the first and last keyframe
+      // Spacings of n - 1 and more all mean "first and last frame only"
+      // (evaluation.md's user annotation); a clip of 2 frames has nothing
+      // to track.
+      if (n < 3) continue;
       const tracking::Annotations a = tracking::KeyframesFromTruth(truth->points, spacing);
       for (const std::string& run : runs) {
         auto tracker = MakeRun(run);
