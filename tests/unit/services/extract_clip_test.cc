@@ -9,11 +9,15 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "core/io/rig_clip.h"
@@ -233,7 +237,33 @@ TEST_F(ExtractClipTest, SpineboyWalkMp4InChunksTrackedWithinBound) {
   EXPECT_EQ(omitted.last.sequence().num_frames(), 60);
 }
 
+// The uploads' temp dirs go to a private TMPDIR, so the check below sees
+// only this test's (other test processes upload clips at the same time).
+class PrivateTmpDir {
+ public:
+  PrivateTmpDir() : path_(fs::path(::testing::TempDir()) / ("extract_tmp_" + std::to_string(::getpid()))) {
+    fs::create_directories(path_);
+    if (const char* old = std::getenv("TMPDIR")) old_ = old;
+    ::setenv("TMPDIR", path_.c_str(), 1);
+  }
+  ~PrivateTmpDir() {
+    if (old_) {
+      ::setenv("TMPDIR", old_->c_str(), 1);
+    } else {
+      ::unsetenv("TMPDIR");
+    }
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+  std::optional<std::string> old_;
+};
+
 TEST_F(ExtractClipTest, BadUploadsAreRejectedClearlyAndTheServiceStaysUp) {
+  const PrivateTmpDir tmp;
   const std::string dir = TOONSTYLE_SHARED_FILE("data/clips/spineboy_walk");
   const fs::path clip_dir(dir);
   const std::string mp4 = ReadAll(clip_dir / "clip.mp4");
@@ -304,7 +334,8 @@ TEST_F(ExtractClipTest, BadUploadsAreRejectedClearlyAndTheServiceStaysUp) {
   }
   ExpectStillServing(mp4);
   // Every upload's temporary directory is gone, failed ones included.
-  for (const auto& e : fs::directory_iterator(fs::temp_directory_path())) {
+  ASSERT_EQ(fs::temp_directory_path(), tmp.path());
+  for (const auto& e : fs::directory_iterator(tmp.path())) {
     EXPECT_EQ(e.path().filename().string().rfind("toonstyle-clip-", 0), std::string::npos)
         << e.path();
   }
