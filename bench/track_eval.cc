@@ -62,6 +62,7 @@ ABSL_FLAG(int, contour_max_iterations, -1,
 ABSL_FLAG(std::string, overlay_frames, "7",
           "frames (comma separated) of which the contour run at --plot_spacing writes an overlay PNG "
           "(tracked curves and points; the true points as white dots)");
+ABSL_FLAG(int, repeat, 1, "track each run this many times; fps from the fastest (the others' load varies)");
 ABSL_FLAG(int, plot_spacing, 15, "keyframe spacing of the error-per-frame plot");
 
 namespace {
@@ -235,10 +236,13 @@ int main(int argc, char** argv) {
           std::fprintf(stderr, "%s\n", std::string(tracker.status().message()).c_str());
           return 1;
         }
-        const auto start = std::chrono::steady_clock::now();
-        auto result = (*tracker)->Track(clip, a);
-        const double sec =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        absl::StatusOr<tracking::TrackResult> result;
+        double sec = 1e300;
+        for (int r = 0; r < std::max(1, absl::GetFlag(FLAGS_repeat)); ++r) {
+          const auto start = std::chrono::steady_clock::now();
+          result = (*tracker)->Track(clip, a);
+          sec = std::min(sec, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        }
         if (!result.ok()) {
           std::fprintf(stderr, "%s N=%d %s: %s\n", clip_name.c_str(), spacing, run.c_str(),
                        std::string(result.status().message()).c_str());
