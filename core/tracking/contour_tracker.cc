@@ -22,6 +22,8 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // The key points on no limb, tracked with the torso region; head separately.
+// The limb each limb hangs from (LimbBones() order), -1 for the torso.
+constexpr int kLimbParent[kNumLimbs] = {-1, 0, -1, 2, -1, 4, -1, 6};
 constexpr int kTorsoJoints[] = {Index(Joint::kPelvis), Index(Joint::kSpine),
                                 Index(Joint::kThorax), Index(Joint::kNeck)};
 
@@ -131,6 +133,10 @@ Similarity SearchTranslation(const RegionTemplate& region, const FrameFeatures& 
   return best;
 }
 
+// Swing candidates of a limb about its anchor joint, degrees.
+constexpr int kSwingDegrees = 40;
+constexpr int kSwingStep = 5;
+
 // Similarities carrying `region` (sampled in keyframe `from`) to each frame
 // from `from` towards `to` (inclusive). Each frame's fit starts from the
 // best (by the colour error on the half-resolution copy) of: the previous
@@ -139,14 +145,18 @@ Similarity SearchTranslation(const RegionTemplate& region, const FrameFeatures& 
 // linearly towards `end_shift` (the region's displacement between the two
 // keyframes from their key points; NaN when unknown), and with `body` (the
 // torso's similarities, same frames) the torso's displacement of the
-// region. With `search`, a fit that matches much worse than the previous
+// region; with `anchors` (per frame, the joint the limb hangs from as its
+// parent tracked it, same direction) the limb turned about it by up to 40
+// degrees either way from the previous frame's angle; the best such swing
+// is fitted too and kept when its fitted colour error is the lower. With `search`, a fit that matches much worse than the previous
 // frame's triggers a translation search on the coarsest level
 // (SearchTranslation) and is refitted from there; only the torso and head
 // search (limbs have look-alike twins, left and right, to latch onto).
 std::vector<Similarity> Propagate(const RegionTemplate& region,
                                   const std::vector<const FrameFeatures*>& frames, int from,
                                   int to, const Eigen::Vector2d& end_shift, bool search,
-                                  const std::vector<Similarity>* body) {
+                                  const std::vector<Similarity>* body,
+                                  const std::vector<Eigen::Vector2d>* anchors = nullptr) {
   const int step = to >= from ? 1 : -1;
   const int span = std::abs(to - from);
   std::vector<Similarity> out(frames.size());
@@ -155,7 +165,7 @@ std::vector<Similarity> Propagate(const RegionTemplate& region,
   out[from] = prev;
   double prev_rms = 0;  // the keyframe matches itself
   for (int f = from + step; f != to + step; f += step) {
-    std::vector<Similarity> candidates = {prev, prev};
+    std::vector<Similarity> candidates = {prev, prev}, swings;
     candidates[1].a = 2 * prev.a - prev2.a;
     candidates[1].b = 2 * prev.b - prev2.b;
     candidates[1].t = 2 * prev.t - prev2.t;
@@ -164,21 +174,50 @@ std::vector<Similarity> Propagate(const RegionTemplate& region,
       candidates.push_back(prev);
       candidates.back().t = (*body)[f].Apply(region.center) - region.center;
     }
+    if (anchors != nullptr && (*anchors)[from].allFinite() && (*anchors)[f].allFinite()) {
+      // Swinging about the joint it hangs from (tracked by its parent):
+      // the previous rotation and scale turned by -40..40 degrees about
+      // the anchor's new position.
+      const Eigen::Vector2d key = (*anchors)[from], now = (*anchors)[f];
+      swings.reserve(2 * kSwingDegrees / kSwingStep + 1);
+      const double scale = std::hypot(prev.a, prev.b), angle = std::atan2(prev.b, prev.a);
+      for (int deg = -kSwingDegrees; deg <= kSwingDegrees; deg += kSwingStep) {
+        Similarity c = prev;
+        const double phi = angle + deg * M_PI / 180.0;
+        c.a = scale * std::cos(phi);
+        c.b = scale * std::sin(phi);
+        const Eigen::Vector2d q = region.center - key;
+        c.t = Eigen::Vector2d(c.a * q.x() - c.b * q.y(), c.b * q.x() + c.a * q.y()) + now - region.center;
+        swings.push_back(c);
+      }
+    }
     if (f == from + step && end_shift.allFinite() && span > 0) {
       candidates.push_back(prev);
       candidates.back().t = end_shift * (static_cast<double>(std::abs(f - from)) / span);
     }
-    int best = 0;
-    double best_error = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
-      const double e = SimilarityError(region, *frames[f], candidates[i], 1);
-      if (e < best_error) {
-        best_error = e;
-        best = i;
+    auto best_of = [&](const std::vector<Similarity>& list) {
+      int best = 0;
+      double best_error = std::numeric_limits<double>::infinity();
+      for (int i = 0; i < static_cast<int>(list.size()); ++i) {
+        const double e = SimilarityError(region, *frames[f], list[i], 1);
+        if (e < best_error) {
+          best_error = e;
+          best = i;
+        }
+      }
+      return list[best];
+    };
+    double rms = 0;
+    Similarity fit = FitSimilarity(region, *frames[f], best_of(candidates), &rms);
+    // The best swing is kept only if it still matches better once fitted.
+    if (!swings.empty()) {
+      double swing_rms = 0;
+      const Similarity swing = FitSimilarity(region, *frames[f], best_of(swings), &swing_rms);
+      if (swing_rms < rms) {
+        fit = swing;
+        rms = swing_rms;
       }
     }
-    double rms = 0;
-    Similarity fit = FitSimilarity(region, *frames[f], candidates[best], &rms);
     // Lost (the colours match much worse than on the previous frame, as in
     // a fast jump): search translations on the coarsest level and refit.
     if (search && rms > 2.0 * prev_rms + kLostMargin) {
@@ -447,20 +486,40 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
     // Tasks: the limbs, then the regions of RegionGroups(). The torso goes
     // first, alone: the others take its motion as a candidate.
     std::vector<Similarity> body_fwd, body_bwd;
+    std::array<std::vector<LimbCurves>, kNumLimbs> limb_fwd, limb_bwd;  // initial guesses
     auto run = [&](int task) {
       if (task < kNumLimbs) {
         const int l = task;
         const KeyLimb* la = ka && ka->limbs[l] ? &*ka->limbs[l] : nullptr;
         const KeyLimb* lb = kb && kb->limbs[l] ? &*kb->limbs[l] : nullptr;
         if (!la && !lb) return;
-        std::vector<LimbCurves> fwd(T + 1), bwd(T + 1);
+        std::vector<LimbCurves>& fwd = limb_fwd[l];
+        std::vector<LimbCurves>& bwd = limb_bwd[l];
+        fwd.assign(T + 1, LimbCurves{});
+        bwd.assign(T + 1, LimbCurves{});
+        // The proximal joint per frame as the parent (torso or upper limb)
+        // carried it, forward and backward.
+        const int parent = kLimbParent[l];
+        const int joint = LimbBones()[l].proximal;
+        std::vector<Eigen::Vector2d> anchor_fwd(T + 1, Eigen::Vector2d::Constant(kNaN)), anchor_bwd = anchor_fwd;
+        for (int f = 0; f <= T; ++f) {
+          if (parent < 0) {
+            if (la && !body_fwd.empty() && Finite(ka->points, joint)) anchor_fwd[f] = body_fwd[f].Apply(Point(ka->points, joint));
+            if (lb && !body_bwd.empty() && Finite(kb->points, joint)) anchor_bwd[f] = body_bwd[f].Apply(Point(kb->points, joint));
+          } else {
+            const KeyLimb* pa = ka && ka->limbs[parent] ? &*ka->limbs[parent] : nullptr;
+            const KeyLimb* pb = kb && kb->limbs[parent] ? &*kb->limbs[parent] : nullptr;
+            if (pa && limb_fwd[parent].size() == static_cast<size_t>(T + 1)) anchor_fwd[f] = LimbJoints(*pa, limb_fwd[parent][f])[1];
+            if (pb && limb_bwd[parent].size() == static_cast<size_t>(T + 1)) anchor_bwd[f] = LimbJoints(*pb, limb_bwd[parent][f])[1];
+          }
+        }
         if (la) {
           const RegionTemplate r = MakeTemplate(*frames[0], LimbTemplatePoints(basis_, la->curves, *ka, LimbBones()[l]));
           const std::vector<Similarity> s = Propagate(
               r, frames, 0, T,
               kb ? Shift(ka->points, kb->points, {LimbBones()[l].proximal, LimbBones()[l].distal})
                  : Eigen::Vector2d::Constant(kNaN),
-              false, &body_fwd);
+              false, &body_fwd, &anchor_fwd);
           for (int f = 0; f <= T; ++f) fwd[f] = Transform(la->curves, s[f]);
         }
         if (lb) {
@@ -469,7 +528,7 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
               r, frames, T, 0,
               ka ? Shift(kb->points, ka->points, {LimbBones()[l].proximal, LimbBones()[l].distal})
                  : Eigen::Vector2d::Constant(kNaN),
-              false, &body_bwd);
+              false, &body_bwd, &anchor_bwd);
           for (int f = 0; f <= T; ++f) bwd[f] = Transform(lb->curves, s[f]);
         }
         std::vector<LimbCurves> solved(T + 1);
@@ -562,11 +621,15 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
         }
       }
     };
+    // Down the kinematic chain: the torso, then the upper limbs (and the
+    // head), then the lower limbs (and the hands and feet).
     run(kNumLimbs);  // RegionGroups()[0], the torso
-    std::vector<int> rest;
-    for (int t = 0; t < kNumLimbs + static_cast<int>(RegionGroups().size()); ++t)
-      if (t != kNumLimbs) rest.push_back(t);
-    ParallelFor(static_cast<int>(rest.size()), options_.threads, [&](int i) { run(rest[i]); });
+    std::vector<int> upper = {kNumLimbs + 1}, lower;
+    for (int l = 0; l < kNumLimbs; ++l) (kLimbParent[l] < 0 ? upper : lower).push_back(l);
+    for (int t = kNumLimbs + 2; t < kNumLimbs + static_cast<int>(RegionGroups().size()); ++t) lower.push_back(t);
+    for (const std::vector<int>* phase : {&upper, &lower}) {
+      ParallelFor(static_cast<int>(phase->size()), options_.threads, [&](int i) { run((*phase)[i]); });
+    }
     // A frame shared by two segments (a keyframe) is summed twice; that is
     // an average of equal-weight estimates, and annotated points override it.
     for (int f = 0; f < seg.hi; ++f) {  // seg.hi starts the next segment
