@@ -15,6 +15,7 @@
 #include "core/skeleton/joints.h"
 #include "core/tracking/contour_image.h"
 #include "core/tracking/contour_keypoints.h"
+#include "core/tracking/contour_propagate.h"
 #include "core/tracking/contour_spline.h"
 
 namespace toonstyle::tracking {
@@ -97,146 +98,6 @@ Eigen::MatrixXd LimbRegion(const SplineBasis& basis, const LimbCurves& c) {
   return pts;
 }
 
-// RMS colour error added to twice the previous frame's before a region fit
-// counts as lost.
-constexpr double kLostMargin = 0.03;
-// Half-size (px) of the translation search for a lost region.
-constexpr double kSearchRadius = 96.0;
-
-// The translation of `s` (rotation kept) within kSearchRadius px that
-// matches the region best on the coarsest level (4 px steps, at most 200
-// of the region's samples).
-Similarity SearchTranslation(const RegionTemplate& region, const FrameFeatures& frame,
-                             const Similarity& s) {
-  const int n = static_cast<int>(region.points.rows());
-  const int stride = std::max(1, n / 200);
-  const cv::Mat& image = frame.coarse[1];
-  Similarity best = s;
-  double best_error = std::numeric_limits<double>::infinity();
-  for (double dy = -kSearchRadius; dy <= kSearchRadius; dy += 4.0) {
-    for (double dx = -kSearchRadius; dx <= kSearchRadius; dx += 4.0) {
-      Similarity c = s;
-      c.t += Eigen::Vector2d(dx, dy);
-      double e = 0;
-      for (int i = 0; i < n; i += stride) {
-        const Eigen::Vector2d y = c.Apply(region.points.row(i).transpose()) / 4.0;
-        Eigen::Vector3d col;
-        SampleColorImage(image, y.x(), y.y(), &col, nullptr, nullptr);
-        e += (col - region.colors.row(i).transpose()).squaredNorm();
-      }
-      if (e < best_error) {
-        best_error = e;
-        best = c;
-      }
-    }
-  }
-  return best;
-}
-
-// Swing candidates of a limb about its anchor joint, degrees.
-constexpr int kSwingDegrees = 40;
-constexpr int kSwingStep = 5;
-
-// Similarities carrying `region` (sampled in keyframe `from`) to each frame
-// from `from` towards `to` (inclusive). Each frame's fit starts from the
-// best (by the colour error on the half-resolution copy) of: the previous
-// frame's similarity, its constant-velocity extrapolation, and on the first
-// frame (where there is no velocity yet) the translation interpolated
-// linearly towards `end_shift` (the region's displacement between the two
-// keyframes from their key points; NaN when unknown), and with `body` (the
-// torso's similarities, same frames) the torso's displacement of the
-// region; with `anchors` (per frame, the joint the limb hangs from as its
-// parent tracked it, same direction) the limb turned about it by up to 40
-// degrees either way from the previous frame's angle; the best such swing
-// is fitted too and kept when its fitted colour error is the lower. With `search`, a fit that matches much worse than the previous
-// frame's triggers a translation search on the coarsest level
-// (SearchTranslation) and is refitted from there; only the torso and head
-// search (limbs have look-alike twins, left and right, to latch onto).
-std::vector<Similarity> Propagate(const RegionTemplate& region,
-                                  const std::vector<const FrameFeatures*>& frames, int from,
-                                  int to, const Eigen::Vector2d& end_shift, bool search,
-                                  const std::vector<Similarity>* body,
-                                  const std::vector<Eigen::Vector2d>* anchors = nullptr) {
-  const int step = to >= from ? 1 : -1;
-  const int span = std::abs(to - from);
-  std::vector<Similarity> out(frames.size());
-  Similarity prev, prev2;
-  prev.center = prev2.center = region.center;
-  out[from] = prev;
-  double prev_rms = 0;  // the keyframe matches itself
-  for (int f = from + step; f != to + step; f += step) {
-    std::vector<Similarity> candidates = {prev, prev}, swings;
-    candidates[1].a = 2 * prev.a - prev2.a;
-    candidates[1].b = 2 * prev.b - prev2.b;
-    candidates[1].t = 2 * prev.t - prev2.t;
-    if (body != nullptr && !body->empty()) {
-      // Moving with the body: the torso's displacement of the region's centre.
-      candidates.push_back(prev);
-      candidates.back().t = (*body)[f].Apply(region.center) - region.center;
-    }
-    if (anchors != nullptr && (*anchors)[from].allFinite() && (*anchors)[f].allFinite()) {
-      // Swinging about the joint it hangs from (tracked by its parent):
-      // the previous rotation and scale turned by -40..40 degrees about
-      // the anchor's new position.
-      const Eigen::Vector2d key = (*anchors)[from], now = (*anchors)[f];
-      swings.reserve(2 * kSwingDegrees / kSwingStep + 1);
-      const double scale = std::hypot(prev.a, prev.b), angle = std::atan2(prev.b, prev.a);
-      for (int deg = -kSwingDegrees; deg <= kSwingDegrees; deg += kSwingStep) {
-        Similarity c = prev;
-        const double phi = angle + deg * M_PI / 180.0;
-        c.a = scale * std::cos(phi);
-        c.b = scale * std::sin(phi);
-        const Eigen::Vector2d q = region.center - key;
-        c.t = Eigen::Vector2d(c.a * q.x() - c.b * q.y(), c.b * q.x() + c.a * q.y()) + now - region.center;
-        swings.push_back(c);
-      }
-    }
-    if (f == from + step && end_shift.allFinite() && span > 0) {
-      candidates.push_back(prev);
-      candidates.back().t = end_shift * (static_cast<double>(std::abs(f - from)) / span);
-    }
-    auto best_of = [&](const std::vector<Similarity>& list) {
-      int best = 0;
-      double best_error = std::numeric_limits<double>::infinity();
-      for (int i = 0; i < static_cast<int>(list.size()); ++i) {
-        const double e = SimilarityError(region, *frames[f], list[i], 1);
-        if (e < best_error) {
-          best_error = e;
-          best = i;
-        }
-      }
-      return list[best];
-    };
-    double rms = 0;
-    Similarity fit = FitSimilarity(region, *frames[f], best_of(candidates), &rms);
-    // The best swing is kept only if it still matches better once fitted.
-    if (!swings.empty()) {
-      double swing_rms = 0;
-      const Similarity swing = FitSimilarity(region, *frames[f], best_of(swings), &swing_rms);
-      if (swing_rms < rms) {
-        fit = swing;
-        rms = swing_rms;
-      }
-    }
-    // Lost (the colours match much worse than on the previous frame, as in
-    // a fast jump): search translations on the coarsest level and refit.
-    if (search && rms > 2.0 * prev_rms + kLostMargin) {
-      double search_rms = 0;
-      const Similarity found =
-          FitSimilarity(region, *frames[f], SearchTranslation(region, *frames[f], fit), &search_rms);
-      if (search_rms < rms) {
-        fit = found;
-        rms = search_rms;
-      }
-    }
-    prev_rms = rms;
-    prev2 = prev;
-    prev = fit;
-    out[f] = prev;
-  }
-  return out;
-}
-
 // Mean of the finite key points `joints` of `b` minus that of `a` (NaN when
 // either has none).
 Eigen::Vector2d Shift(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
@@ -311,16 +172,13 @@ class ContourTracker : public Tracker {
                                     const TrackProgress& progress) const override;
 
  private:
-  absl::StatusOr<KeyState> MakeKeyState(const Clip& clip, const Keyframe& key,
-                                        const FrameFeatures& features) const;
+  absl::StatusOr<KeyState> MakeKeyState(const Clip& clip, const Keyframe& key) const;
 
   ContourOptions options_;
   SplineBasis basis_;
 };
 
-absl::StatusOr<KeyState> ContourTracker::MakeKeyState(const Clip& clip, const Keyframe& key,
-                                                      const FrameFeatures& features) const {
-  (void)features;
+absl::StatusOr<KeyState> ContourTracker::MakeKeyState(const Clip& clip, const Keyframe& key) const {
   KeyState state;
   state.frame = key.frame;
   state.points = key.points;
@@ -459,7 +317,7 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
   std::vector<KeyState> keys;
   for (const Keyframe& k : annotations.keyframes) {
     ensure(k.frame, k.frame);
-    absl::StatusOr<KeyState> state = MakeKeyState(clip, k, *features[k.frame]);
+    absl::StatusOr<KeyState> state = MakeKeyState(clip, k);
     if (!state.ok()) return state.status();
     keys.push_back(*std::move(state));
   }
@@ -515,20 +373,20 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
         }
         if (la) {
           const RegionTemplate r = MakeTemplate(*frames[0], LimbTemplatePoints(basis_, la->curves, *ka, LimbBones()[l]));
-          const std::vector<Similarity> s = Propagate(
-              r, frames, 0, T,
-              kb ? Shift(ka->points, kb->points, {LimbBones()[l].proximal, LimbBones()[l].distal})
-                 : Eigen::Vector2d::Constant(kNaN),
-              false, &body_fwd, &anchor_fwd);
+          PropagationHints hints;
+          if (kb) hints.end_shift = Shift(ka->points, kb->points, {LimbBones()[l].proximal, LimbBones()[l].distal});
+          hints.body = &body_fwd;
+          hints.anchors = &anchor_fwd;
+          const std::vector<Similarity> s = PropagateRegion(r, frames, 0, T, hints);
           for (int f = 0; f <= T; ++f) fwd[f] = Transform(la->curves, s[f]);
         }
         if (lb) {
           const RegionTemplate r = MakeTemplate(*frames[T], LimbTemplatePoints(basis_, lb->curves, *kb, LimbBones()[l]));
-          const std::vector<Similarity> s = Propagate(
-              r, frames, T, 0,
-              ka ? Shift(kb->points, ka->points, {LimbBones()[l].proximal, LimbBones()[l].distal})
-                 : Eigen::Vector2d::Constant(kNaN),
-              false, &body_bwd, &anchor_bwd);
+          PropagationHints hints;
+          if (ka) hints.end_shift = Shift(kb->points, ka->points, {LimbBones()[l].proximal, LimbBones()[l].distal});
+          hints.body = &body_bwd;
+          hints.anchors = &anchor_bwd;
+          const std::vector<Similarity> s = PropagateRegion(r, frames, T, 0, hints);
           for (int f = 0; f <= T; ++f) bwd[f] = Transform(lb->curves, s[f]);
         }
         std::vector<LimbCurves> solved(T + 1);
@@ -589,20 +447,23 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
         if (pts.rows() < 8) return std::nullopt;
         return MakeTemplate(*view[k.frame], pts);
       };
-      std::vector<std::vector<Eigen::Vector2d>> est_a(T + 1), est_b(T + 1);
       std::optional<RegionTemplate> ra = ka ? region_of(*ka) : std::nullopt;
       std::optional<RegionTemplate> rb = kb ? region_of(*kb) : std::nullopt;
       std::vector<Similarity> sa, sb;
       if (ra) {
-        sa = Propagate(*ra, frames, 0, T,
-                       kb ? Shift(ka->points, kb->points, group.chain) : Eigen::Vector2d::Constant(kNaN),
-                       group.body, group.body ? nullptr : &body_fwd);
+        PropagationHints hints;
+        if (kb) hints.end_shift = Shift(ka->points, kb->points, group.chain);
+        hints.search = group.body;
+        hints.body = group.body ? nullptr : &body_fwd;
+        sa = PropagateRegion(*ra, frames, 0, T, hints);
         if (group.body) body_fwd = sa;
       }
       if (rb) {
-        sb = Propagate(*rb, frames, T, 0,
-                       ka ? Shift(kb->points, ka->points, group.chain) : Eigen::Vector2d::Constant(kNaN),
-                       group.body, group.body ? nullptr : &body_bwd);
+        PropagationHints hints;
+        if (ka) hints.end_shift = Shift(kb->points, ka->points, group.chain);
+        hints.search = group.body;
+        hints.body = group.body ? nullptr : &body_bwd;
+        sb = PropagateRegion(*rb, frames, T, 0, hints);
         if (group.body) body_bwd = sb;
       }
       std::lock_guard<std::mutex> lock(mu);
