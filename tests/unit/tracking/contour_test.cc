@@ -353,5 +353,64 @@ TEST(ContourTracker, TracksASyntheticFigureBetweenKeyframes) {
   EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
 }
 
+TEST(ContourLimb, UserOutlinesAreOrientedProximalToDistalCurveZeroOnPlusN) {
+  const SplineBasis basis = MakeCatmullRomBasis(5, 16);
+  const Eigen::Vector2d a(10, 10), b(110, 10);  // n = (0, 1): +n is down
+  LimbAnnotation limb;
+  // Given upper (-n) first and running distal to proximal.
+  limb.outline[0] = (Eigen::MatrixXd(3, 2) << 100, 2, 60, 2, 20, 2).finished();
+  limb.outline[1] = (Eigen::MatrixXd(2, 2) << 20, 18, 100, 18).finished();
+  const LimbCurves c = CurvesFromOutline(limb, a, b, basis);
+  const Eigen::MatrixXd x0 = basis.B * c.control[0], x1 = basis.B * c.control[1];
+  EXPECT_NEAR(x0(0, 1), 18, 1e-6);  // curve 0 is the lower one (+n)
+  EXPECT_NEAR(x1(0, 1), 2, 1e-6);
+  EXPECT_NEAR(x0(0, 0), 20, 1e-6);  // both start at the proximal end
+  EXPECT_NEAR(x1(0, 0), 20, 1e-6);
+  EXPECT_NEAR(x1(15, 0), 100, 1e-6);
+}
+
+TEST(ContourTracker, RejectsBadOptionsAndHonoursCancellation) {
+  ContourOptions bad;
+  bad.control_points = 2;
+  std::string why;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_THAT(why, testing::HasSubstr("control_points"));
+  Clip clip;
+  for (int f = 0; f < 5; ++f) {
+    cv::Mat img = Background(120, 120);
+    DrawLimb(&img, {30.0 + f, 40}, {90.0 + f, 60}, 8);
+    clip.frames.push_back(img);
+  }
+  Annotations a;
+  for (int f : {0, 4}) {
+    Keyframe k;
+    k.frame = f;
+    k.points = Eigen::MatrixXd::Constant(kNumJoints, 2, std::nan(""));
+    k.points.row(Index(Joint::kRElbow)) << 30.0 + f, 40;
+    k.points.row(Index(Joint::kRWrist)) << 90.0 + f, 60;
+    a.keyframes.push_back(k);
+  }
+  auto invalid = MakeContourTracker(bad)->Track(clip, a);
+  EXPECT_EQ(invalid.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(invalid.status().message()), testing::HasSubstr("control_points"));
+  int calls = 0;
+  auto cancelled = MakeContourTracker()->Track(clip, a, [&](int, int, std::string_view) {
+    ++calls;
+    return false;
+  });
+  EXPECT_EQ(cancelled.status().code(), absl::StatusCode::kCancelled);
+  EXPECT_EQ(calls, 1);
+  // Only the forearm annotated: it is tracked, points annotated nowhere
+  // stay missing (confidence 0), and the result is a valid sequence.
+  auto ok = MakeContourTracker()->Track(clip, a);
+  ASSERT_TRUE(ok.ok()) << ok.status();
+  EXPECT_TRUE(ValidateSequence(ok->sequence).ok());
+  EXPECT_LT((ok->sequence.at(2, Index(Joint::kRWrist)) - Eigen::Vector2d(92, 60)).norm(), 1.0);
+  EXPECT_TRUE(std::isnan(ok->sequence.at(2, Index(Joint::kHead)).x()));
+  EXPECT_EQ(ok->sequence.confidence(2, Index(Joint::kHead)), 0.0);
+  EXPECT_EQ(ok->curves[2][2 * 3].rows(), 16);  // r_forearm is limb 3
+  EXPECT_EQ(ok->curves[2][0].rows(), 0);       // l_upper_arm was not tracked
+}
+
 }  // namespace
 }  // namespace toonstyle::tracking
