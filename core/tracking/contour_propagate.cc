@@ -51,7 +51,9 @@ Similarity SearchTranslation(const RegionTemplate& region, const FrameFeatures& 
 
 std::vector<Similarity> PropagateRegion(const RegionTemplate& region,
                                         const std::vector<const FrameFeatures*>& frames, int from,
-                                        int to, const PropagationHints& hints) {
+                                        int to, const PropagationHints& hints,
+                                        std::vector<double>* rms_out) {
+  if (rms_out) rms_out->assign(frames.size(), 0.0);
   const int step = to >= from ? 1 : -1;
   const int span = std::abs(to - from);
   std::vector<Similarity> out(frames.size());
@@ -126,11 +128,17 @@ std::vector<Similarity> PropagateRegion(const RegionTemplate& region,
       }
     }
     prev_rms = rms;
+    if (rms_out) (*rms_out)[f] = rms;
     prev2 = prev;
     prev = fit;
     out[f] = prev;
   }
   return out;
+}
+
+double FitQuality(double rms) {
+  const double r = rms / 0.1;
+  return 1.0 / (1.0 + r * r);
 }
 
 }  // namespace toonstyle::tracking

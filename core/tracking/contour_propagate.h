@@ -41,9 +41,17 @@ struct PropagationHints {
 // Similarities (one per entry of `frames`; identity at `from`) carrying
 // `region`, sampled in frames[from], to every frame from `from` towards
 // `to` (inclusive); entries outside that range stay the identity.
+// rms (optional) gets each frame's RMS colour error of the fit (0 at
+// `from`), for weighting this propagation against the other direction's.
 std::vector<Similarity> PropagateRegion(const RegionTemplate& region,
                                         const std::vector<const FrameFeatures*>& frames, int from,
-                                        int to, const PropagationHints& hints = {});
+                                        int to, const PropagationHints& hints = {},
+                                        std::vector<double>* rms = nullptr);
+
+// How much a propagated frame is trusted: 1 / (1 + (rms / 0.1)^2), the
+// colour error of its fit (BGR in [0, 1]) against the same 0.1 at which
+// FitSimilarity's Cauchy weights halve.
+double FitQuality(double rms);
 
 // The translation of `s` (rotation kept) within 96 px that matches the
 // region best on the coarsest level (4 px steps, at most 200 samples).

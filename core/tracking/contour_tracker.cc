@@ -98,6 +98,14 @@ Eigen::MatrixXd LimbRegion(const SplineBasis& basis, const LimbCurves& c) {
   return pts;
 }
 
+// The weight of the backward propagation at tau: the time blend tau
+// (forward 1 - tau) times each direction's fit quality, so a direction that
+// lost the region hands over to the other.
+double BlendWeight(double tau, double rms_fwd, double rms_bwd) {
+  const double wf = (1 - tau) * FitQuality(rms_fwd), wb = tau * FitQuality(rms_bwd);
+  return wf + wb > 0 ? wb / (wf + wb) : tau;
+}
+
 // Mean of the finite key points `joints` of `b` minus that of `a` (NaN when
 // either has none).
 Eigen::Vector2d Shift(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
@@ -351,6 +359,7 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
         const KeyLimb* la = ka && ka->limbs[l] ? &*ka->limbs[l] : nullptr;
         const KeyLimb* lb = kb && kb->limbs[l] ? &*kb->limbs[l] : nullptr;
         if (!la && !lb) return;
+        std::vector<double> rms_fwd(T + 1, 0.0), rms_bwd(T + 1, 0.0);
         std::vector<LimbCurves>& fwd = limb_fwd[l];
         std::vector<LimbCurves>& bwd = limb_bwd[l];
         fwd.assign(T + 1, LimbCurves{});
@@ -377,7 +386,7 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
           if (kb) hints.end_shift = Shift(ka->points, kb->points, {LimbBones()[l].proximal, LimbBones()[l].distal});
           hints.body = &body_fwd;
           hints.anchors = &anchor_fwd;
-          const std::vector<Similarity> s = PropagateRegion(r, frames, 0, T, hints);
+          const std::vector<Similarity> s = PropagateRegion(r, frames, 0, T, hints, &rms_fwd);
           for (int f = 0; f <= T; ++f) fwd[f] = Transform(la->curves, s[f]);
         }
         if (lb) {
@@ -386,7 +395,7 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
           if (ka) hints.end_shift = Shift(kb->points, ka->points, {LimbBones()[l].proximal, LimbBones()[l].distal});
           hints.body = &body_bwd;
           hints.anchors = &anchor_bwd;
-          const std::vector<Similarity> s = PropagateRegion(r, frames, T, 0, hints);
+          const std::vector<Similarity> s = PropagateRegion(r, frames, T, 0, hints, &rms_bwd);
           for (int f = 0; f <= T; ++f) bwd[f] = Transform(lb->curves, s[f]);
         }
         std::vector<LimbCurves> solved(T + 1);
@@ -398,7 +407,7 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
           problem.curves.resize(T + 1);
           for (int f = 0; f <= T; ++f) {
             const double tau = static_cast<double>(f) / T;
-            problem.curves[f] = Blend(fwd[f], bwd[f], tau);
+            problem.curves[f] = Blend(fwd[f], bwd[f], BlendWeight(tau, rms_fwd[f], rms_bwd[f]));
             const auto jf = LimbJoints(*la, fwd[f]), jb = LimbJoints(*lb, bwd[f]);
             spread[f] = {(jf[0] - jb[0]).norm(), (jf[1] - jb[1]).norm()};
           }
@@ -450,12 +459,13 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
       std::optional<RegionTemplate> ra = ka ? region_of(*ka) : std::nullopt;
       std::optional<RegionTemplate> rb = kb ? region_of(*kb) : std::nullopt;
       std::vector<Similarity> sa, sb;
+      std::vector<double> rms_fwd(T + 1, 0.0), rms_bwd(T + 1, 0.0);
       if (ra) {
         PropagationHints hints;
         if (kb) hints.end_shift = Shift(ka->points, kb->points, group.chain);
         hints.search = group.body;
         hints.body = group.body ? nullptr : &body_fwd;
-        sa = PropagateRegion(*ra, frames, 0, T, hints);
+        sa = PropagateRegion(*ra, frames, 0, T, hints, &rms_fwd);
         if (group.body) body_fwd = sa;
       }
       if (rb) {
@@ -463,7 +473,7 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
         if (ka) hints.end_shift = Shift(kb->points, ka->points, group.chain);
         hints.search = group.body;
         hints.body = group.body ? nullptr : &body_bwd;
-        sb = PropagateRegion(*rb, frames, T, 0, hints);
+        sb = PropagateRegion(*rb, frames, T, 0, hints, &rms_bwd);
         if (group.body) body_bwd = sb;
       }
       std::lock_guard<std::mutex> lock(mu);
@@ -475,7 +485,8 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
           const Eigen::Vector2d pa = has_a ? sa[f].Apply(Point(ka->points, j)) : Eigen::Vector2d();
           const Eigen::Vector2d pb = has_b ? sb[f].Apply(Point(kb->points, j)) : Eigen::Vector2d();
           if (has_a && has_b) {
-            sums.Add(seg.lo + f, j, (1 - tau) * pa + tau * pb, (pa - pb).norm());
+            const double w = BlendWeight(tau, rms_fwd[f], rms_bwd[f]);
+            sums.Add(seg.lo + f, j, (1 - w) * pa + w * pb, (pa - pb).norm());
           } else {
             sums.Add(seg.lo + f, j, has_a ? pa : pb, 0.0);
           }

@@ -13,15 +13,18 @@
 // Per interval between consecutive keyframes, all frames together:
 //   1. initial guess: the limb region (between its curves) of each keyframe
 //      followed by a similarity fit frame by frame, forward from the first
-//      and backward from the last keyframe; the two proposals blended by
-//      time (1 - tau, tau);
+//      and backward from the last keyframe (contour_propagate.h); the two
+//      proposals blended by time (1 - tau, tau) times each one's fit
+//      quality (FitQuality), so a direction that lost the limb hands over;
 //   2. Levenberg-Marquardt on the interval's energy (contour_energy.h);
 //   3. joints by Eq. 2-3 with the weights blended between the keyframes
 //      (a joint on two limbs, e.g. the elbow, averages both);
-//   4. pelvis, spine, thorax and neck by a similarity fit of the torso
-//      region (foreground within a quarter torso length of the pelvis-spine-
-//      thorax-neck chain), the head by one of the head region (around the
-//      neck-head segment), forward and backward, blended by time.
+//   4. pelvis, spine, thorax, neck and the limb roots by a similarity fit
+//      of the torso region (foreground within a quarter torso length of the
+//      pelvis-spine-thorax-neck chain), the head, hands and feet by their
+//      regions, forward and backward, blended as in step 1; every estimate
+//      of a point (a limb's, a region's) averaged with weight
+//      1 / (1 + (d / 0.05 h)^2), d its forward-backward distance.
 // Frames before the first or after the last keyframe get the one-sided
 // propagation of step 1 (no solve: nothing fixes the other end).
 // Confidence of a tracked point: 1 / (1 + (d / (0.05 h))^2) with d the
