@@ -44,7 +44,7 @@ struct RenderLimits {
   // A progress message every this many frames while encoding an MP4.
   int progress_every = 1;
   // Threads drawing MP4/GIF frames ahead of the encoder (1..8).
-  int draw_workers = 1;
+  int draw_workers = 2;
 };
 
 // Writes one message; false when the client is gone (stops the render).
