@@ -54,9 +54,12 @@
 ABSL_FLAG(std::string, clips, "", "folder of clip folders (default: shared data/clips)");
 ABSL_FLAG(std::string, spacings, "60,30,15,10", "keyframe spacings N to evaluate");
 ABSL_FLAG(std::string, out, "track_out", "where results.csv and the plots go");
-ABSL_FLAG(std::string, trackers, "interpolate,lk,contour,contour_no_eq1,contour_no_color",
+ABSL_FLAG(std::string, trackers, "interpolate,lk,contour,contour_no_eq1,contour_no_color,contour_no_kinematic",
           "runs to compare");
 ABSL_FLAG(bool, per_joint, false, "also print each run's mean error per key point");
+ABSL_FLAG(bool, per_frame, false,
+          "also print each frame to fix: the key points off by more than 5% of the height and their "
+          "errors (px)");
 ABSL_FLAG(int, contour_max_iterations, -1,
           "override ContourOptions.energy.max_iterations (-1: the default; 0: the initial guess only)");
 ABSL_FLAG(std::string, overlay_frames, "7",
@@ -89,6 +92,10 @@ absl::StatusOr<std::unique_ptr<tracking::Tracker>> MakeRun(const std::string& na
     o.energy.color_penalty = false;
     return tracking::MakeContourTracker(o);
   }
+  if (name == "contour_no_kinematic") {
+    o.kinematic_prior = false;
+    return tracking::MakeContourTracker(o);
+  }
   return tracking::MakeTracker(name);
 }
 
@@ -96,6 +103,7 @@ struct Score {
   double mean_px = 0, worst_px = 0, frames_to_fix = 0, fps = 0;
   std::vector<double> per_frame;  // mean error per frame (NaN on keyframes)
   std::vector<double> per_joint;  // mean error per key point
+  std::vector<std::string> fix_detail;  // per frame to fix: "frame: joint px, ..."
 };
 
 double Height(const Eigen::MatrixXd& truth) {
@@ -125,6 +133,7 @@ Score Measure(const SkeletonSequence& seq, const Eigen::MatrixXd& truth,
     if (key[f]) continue;
     ++frames;
     bool off = false;
+    std::string detail;
     double sum = 0;
     int n = 0;
     for (int j = 0; j < kNumJoints; ++j) {
@@ -133,7 +142,10 @@ Score Measure(const SkeletonSequence& seq, const Eigen::MatrixXd& truth,
       if (!std::isfinite(d)) d = height;  // a lost point counts as off by the height
       s.mean_px += d;
       s.worst_px = std::max(s.worst_px, d);
-      off = off || d > 0.05 * height;
+      if (d > 0.05 * height) {
+        off = true;
+        absl::StrAppendFormat(&detail, " %s %.1f", kJointNames[j], d);
+      }
       sum += d;
       s.per_joint[j] += d;
       ++joint_count[j];
@@ -142,6 +154,7 @@ Score Measure(const SkeletonSequence& seq, const Eigen::MatrixXd& truth,
     }
     s.per_frame[f] = n > 0 ? sum / n : std::nan("");
     bad += off;
+    if (off) s.fix_detail.push_back(absl::StrFormat("%d:%s", f, detail));
   }
   s.mean_px /= std::max(count, 1);
   for (int j = 0; j < kNumJoints; ++j) s.per_joint[j] /= std::max(joint_count[j], 1);
@@ -262,6 +275,9 @@ int main(int argc, char** argv) {
           for (int j = 0; j < kNumJoints; ++j)
             std::printf(" %s %.1f", std::string(kJointNames[j]).c_str(), s.per_joint[j]);
           std::printf("\n");
+        }
+        if (absl::GetFlag(FLAGS_per_frame)) {
+          for (const std::string& d : s.fix_detail) std::printf("    fix %s\n", d.c_str());
         }
         std::fflush(stdout);
         if (spacing == absl::GetFlag(FLAGS_plot_spacing) && run == "contour") {

@@ -6,6 +6,8 @@
 
 #include <Eigen/Dense>
 
+#include "core/skeleton/joints.h"
+
 namespace toonstyle::tracking {
 namespace {
 
@@ -155,6 +157,47 @@ Similarity FitSimilarity(const RegionTemplate& region, const FrameFeatures& fram
   }
   if (rms) *rms = SimilarityError(region, frame, s);
   return s;
+}
+
+const std::vector<KinematicBone>& KinematicBones() {
+  auto j = [](Joint x) { return Index(x); };
+  static const auto* bones = new std::vector<KinematicBone>{
+      {j(Joint::kNeck), j(Joint::kHead)},       {j(Joint::kLShoulder), j(Joint::kLElbow)},
+      {j(Joint::kRShoulder), j(Joint::kRElbow)}, {j(Joint::kLHip), j(Joint::kLKnee)},
+      {j(Joint::kRHip), j(Joint::kRKnee)},       {j(Joint::kLElbow), j(Joint::kLWrist)},
+      {j(Joint::kRElbow), j(Joint::kRWrist)},    {j(Joint::kLKnee), j(Joint::kLAnkle)},
+      {j(Joint::kRKnee), j(Joint::kRAnkle)},
+  };
+  return *bones;
+}
+
+void ApplyKinematicPrior(const Eigen::MatrixXd& key_a, const Eigen::MatrixXd& key_b,
+                         const std::vector<Eigen::VectorXd>& confidence,
+                         std::vector<Eigen::MatrixXd>* points) {
+  auto finite = [](const Eigen::MatrixXd& p, int j) {
+    return std::isfinite(p(j, 0)) && std::isfinite(p(j, 1));
+  };
+  const int T = static_cast<int>(points->size()) - 1;
+  for (const KinematicBone& bone : KinematicBones()) {
+    if (!finite(key_a, bone.proximal) || !finite(key_a, bone.distal) ||
+        !finite(key_b, bone.proximal) || !finite(key_b, bone.distal)) {
+      continue;
+    }
+    const double la = (key_a.row(bone.distal) - key_a.row(bone.proximal)).norm();
+    const double lb = (key_b.row(bone.distal) - key_b.row(bone.proximal)).norm();
+    for (int f = 1; f < T; ++f) {
+      Eigen::MatrixXd& p = (*points)[f];
+      if (!finite(p, bone.proximal) || !finite(p, bone.distal)) continue;
+      const Eigen::Vector2d root = p.row(bone.proximal).transpose();
+      const Eigen::Vector2d d = p.row(bone.distal).transpose() - root;
+      if (d.norm() <= 0) continue;  // no direction to keep
+      const double tau = static_cast<double>(f) / T;
+      const double bone_length = (1 - tau) * la + tau * lb;
+      const double c = std::clamp(confidence[f](bone.distal), 0.0, 1.0);
+      const double length = bone_length + c * (d.norm() - bone_length);
+      p.row(bone.distal) = (root + length * d.normalized()).transpose();
+    }
+  }
 }
 
 }  // namespace toonstyle::tracking

@@ -13,6 +13,8 @@
 // Thread-safety: plain values and pure functions.
 #pragma once
 
+#include <vector>
+
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
@@ -68,5 +70,30 @@ Similarity FitSimilarity(const RegionTemplate& region, const FrameFeatures& fram
 // 2 the coarse copies, where a guess a few pixels off still scores well).
 double SimilarityError(const RegionTemplate& region, const FrameFeatures& frame,
                        const Similarity& s, int level = 0);
+
+// Bone-length prior between two keyframes (the limbs hidden behind the
+// body, whose outlines give little evidence, drift off their bones). Each
+// bone of KinematicBones() (head on the neck, upper arms and thighs from
+// the shoulders and hips, forearms and shins from the elbows and knees),
+// parents first, keeps the direction from its proximal joint (as already
+// placed) to its tracked distal joint, and its length becomes
+//   L(tau) + c (tracked length - L(tau)),
+// L(tau) its 2-D length interpolated linearly in time between the
+// keyframes, c the distal point's confidence: c = 1 keeps the tracked point
+// exactly, c = 0 puts it at the bone length. (Interpolating the bones'
+// joint angles as well was tried and lost on the legs: a knee bends and
+// straightens again between keyframes half a stride apart.)
+struct KinematicBone {
+  int proximal, distal;  // key points
+};
+const std::vector<KinematicBone>& KinematicBones();
+
+// key_a, key_b: the keyframes' key points (17 by 2, NaN = missing).
+// points: T + 1 frames of 17 by 2 (frames 0 and T are the keyframes; only
+// 1..T-1 change); confidence: T + 1 frames of 17 in [0, 1]. A bone missing
+// in either keyframe, or with a joint missing in a frame, is left as it is.
+void ApplyKinematicPrior(const Eigen::MatrixXd& key_a, const Eigen::MatrixXd& key_b,
+                         const std::vector<Eigen::VectorXd>& confidence,
+                         std::vector<Eigen::MatrixXd>* points);
 
 }  // namespace toonstyle::tracking

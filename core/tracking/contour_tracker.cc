@@ -529,6 +529,24 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
       result.sequence.confidence(k.frame, j) = 1.0;
     }
   }
+  if (options_.kinematic_prior) {
+    // Between consecutive keyframes: bone lengths and joint angles from the
+    // keyframes where the tracked points are unsure (contour_keypoints.h).
+    for (int i = 0; i + 1 < nk; ++i) {
+      const int lo = keys[i].frame, T = keys[i + 1].frame - lo;
+      std::vector<Eigen::MatrixXd> pts(T + 1, Eigen::MatrixXd(kNumJoints, 2));
+      std::vector<Eigen::VectorXd> conf(T + 1, Eigen::VectorXd(kNumJoints));
+      for (int f = 0; f <= T; ++f) {
+        for (int j = 0; j < kNumJoints; ++j) {
+          pts[f].row(j) = result.sequence.at(lo + f, j).transpose();
+          conf[f](j) = result.sequence.confidence(lo + f, j);
+        }
+      }
+      ApplyKinematicPrior(keys[i].points, keys[i + 1].points, conf, &pts);
+      for (int f = 1; f < T; ++f)
+        for (int j = 0; j < kNumJoints; ++j) result.sequence.set(lo + f, j, Point(pts[f], j));
+    }
+  }
   return result;
 }
 

@@ -55,6 +55,11 @@ struct ContourOptions {
   EnergyOptions energy;     // weights, Eq. 1 and color penalty switches
   ProposalOptions proposal; // curves at keyframes without outlines
   int threads = 2;          // limbs solved in parallel (1 = sequential)
+  // Between keyframes, pull each limb joint and the head towards its bone
+  // length interpolated from the keyframes, by one minus the point's
+  // confidence (ApplyKinematicPrior, contour_keypoints.h); false: the
+  // tracked points as they are (ablation).
+  bool kinematic_prior = true;
 
   // Empty when valid; else names the field.
   bool IsValid(std::string* error) const;

@@ -279,10 +279,13 @@ TEST(ContourLimb, ProposalFindsTheDrawnOutlinesOnBothSides) {
 // A figure of eight limbs (two per arm / leg chain) plus a torso block
 // translating and swinging one forearm: the tracker, given keyframes 0 and
 // T, recovers the in-between joints.
-TEST(ContourTracker, TracksASyntheticFigureBetweenKeyframes) {
-  const int T = 8;
-  Clip clip;
-  std::vector<Eigen::MatrixXd> truth;
+// A figure (torso box, head disc, the eight limbs drawn by DrawLimb) moving
+// along a curve over frames 0..T, the right forearm swinging about the
+// elbow; with `occluder`, a box of the torso's colour covers the right
+// forearm (all but its first few pixels) on frames [T/4, 3T/4].
+void SyntheticFigure(int T, bool occluder, Clip* out, std::vector<Eigen::MatrixXd>* out_truth) {
+  Clip& clip = *out;
+  std::vector<Eigen::MatrixXd>& truth = *out_truth;
   for (int f = 0; f <= T; ++f) {
     const double t = static_cast<double>(f) / T;
     const Eigen::Vector2d shift(20 * std::sin(M_PI * t) + 10 * t, 6 * std::sin(2 * M_PI * t));
@@ -317,9 +320,21 @@ TEST(ContourTracker, TracksASyntheticFigureBetweenKeyframes) {
     for (const LimbBone& bone : LimbBones()) {
       DrawLimb(&img, p.row(bone.proximal).transpose(), p.row(bone.distal).transpose(), 7);
     }
+    if (occluder && 4 * f >= T && 4 * f <= 3 * T) {
+      const Eigen::Vector2d e = p.row(Index(Joint::kRElbow)).transpose();
+      cv::rectangle(img, cv::Point(int(e.x()) - 22, int(e.y()) + 8), cv::Point(int(e.x()) + 40, int(e.y()) + 48),
+                    cv::Scalar(90, 40, 160), cv::FILLED);
+    }
     clip.frames.push_back(img);
     truth.push_back(p);
   }
+}
+
+TEST(ContourTracker, TracksASyntheticFigureBetweenKeyframes) {
+  const int T = 8;
+  Clip clip;
+  std::vector<Eigen::MatrixXd> truth;
+  SyntheticFigure(T, false, &clip, &truth);
   Annotations a;
   for (int f : {0, T}) {
     Keyframe k;
@@ -351,6 +366,116 @@ TEST(ContourTracker, TracksASyntheticFigureBetweenKeyframes) {
   a.keyframes.back().frame = T + 5;
   auto bad = tracker->Track(clip, a);
   EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+// A random skeleton: each bone of KinematicBones() from its (already
+// placed) proximal joint at a random angle and length.
+Eigen::MatrixXd RandomSkeleton(std::mt19937* rng) {
+  std::uniform_real_distribution<double> angle(-M_PI, M_PI), length(15, 60), pos(100, 300);
+  Eigen::MatrixXd p = Eigen::MatrixXd::Constant(kNumJoints, 2, std::nan(""));
+  for (int j = 0; j < kNumJoints; ++j) p.row(j) << pos(*rng), pos(*rng);
+  for (const KinematicBone& bone : KinematicBones()) {
+    const double a = angle(*rng);
+    p.row(bone.distal) = p.row(bone.proximal) + length(*rng) * Eigen::RowVector2d(std::cos(a), std::sin(a));
+  }
+  return p;
+}
+
+TEST(ContourKeypoints, BoneLengthPriorPutsUnsurePointsAtTheInterpolatedLength) {
+  constexpr double kTolerance = 1e-9;
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> noise(-25, 25), unit(0, 1);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int T = 2 + trial % 9;
+    const Eigen::MatrixXd ka = RandomSkeleton(&rng), kb = RandomSkeleton(&rng);
+    std::vector<Eigen::MatrixXd> tracked(T + 1);
+    std::vector<Eigen::VectorXd> confidence(T + 1);
+    for (int f = 0; f <= T; ++f) {
+      tracked[f] = ka;
+      for (int j = 0; j < kNumJoints; ++j) tracked[f].row(j) << ka(j, 0) + noise(rng), ka(j, 1) + noise(rng);
+      confidence[f] = Eigen::VectorXd::NullaryExpr(kNumJoints, [&] { return unit(rng); });
+    }
+    tracked[0] = ka;
+    tracked[T] = kb;
+    std::vector<Eigen::MatrixXd> out = tracked;
+    ApplyKinematicPrior(ka, kb, confidence, &out);
+    EXPECT_TRUE(out[0].isApprox(ka) && out[T].isApprox(kb)) << "keyframes are kept";
+    for (int f = 1; f < T; ++f) {
+      const double tau = static_cast<double>(f) / T;
+      for (const KinematicBone& bone : KinematicBones()) {
+        const double la = (ka.row(bone.distal) - ka.row(bone.proximal)).norm();
+        const double lb = (kb.row(bone.distal) - kb.row(bone.proximal)).norm();
+        const Eigen::Vector2d root = out[f].row(bone.proximal).transpose();
+        const Eigen::Vector2d before = tracked[f].row(bone.distal).transpose() - root;
+        const Eigen::Vector2d after = out[f].row(bone.distal).transpose() - root;
+        const double c = confidence[f](bone.distal);
+        const double expected = (1 - c) * ((1 - tau) * la + tau * lb) + c * before.norm();
+        ASSERT_NEAR(after.norm(), expected, kTolerance) << "trial " << trial << " frame " << f;
+        ASSERT_NEAR(after.normalized().dot(before.normalized()), 1.0, kTolerance) << "direction kept";
+      }
+    }
+  }
+}
+
+TEST(ContourKeypoints, BoneLengthPriorKeepsConfidentAndMissingPoints) {
+  std::mt19937 rng(3);
+  const Eigen::MatrixXd ka = RandomSkeleton(&rng), kb = RandomSkeleton(&rng);
+  std::vector<Eigen::MatrixXd> points = {ka, RandomSkeleton(&rng), RandomSkeleton(&rng), kb};
+  points[1].row(Index(Joint::kLWrist)).setConstant(std::nan(""));
+  std::vector<Eigen::VectorXd> confidence(4, Eigen::VectorXd::Ones(kNumJoints));
+  confidence[1].setZero();
+  Eigen::MatrixXd kb_missing = kb;
+  kb_missing.row(Index(Joint::kRAnkle)).setConstant(std::nan(""));  // the r_shin bone unknown
+  std::vector<Eigen::MatrixXd> out = points;
+  ApplyKinematicPrior(ka, kb_missing, confidence, &out);
+  EXPECT_TRUE(out[2].isApprox(points[2])) << "confidence 1 keeps the tracked points";
+  EXPECT_TRUE(out[1].row(Index(Joint::kLWrist)).array().isNaN().all()) << "missing stays missing";
+  EXPECT_EQ(out[1].row(Index(Joint::kRAnkle)), points[1].row(Index(Joint::kRAnkle)))
+      << "a bone missing in a keyframe is left alone";
+  EXPECT_NE(out[1].row(Index(Joint::kLElbow)), points[1].row(Index(Joint::kLElbow)));
+}
+
+TEST(ContourTracker, ForearmHiddenByABoxStaysAtItsBoneLength) {
+  const int T = 12;
+  Clip clip;
+  std::vector<Eigen::MatrixXd> truth;
+  SyntheticFigure(T, true, &clip, &truth);
+  Annotations a;
+  for (int f : {0, T}) {
+    Keyframe k;
+    k.frame = f;
+    k.points = truth[f];
+    a.keyframes.push_back(k);
+  }
+  const int elbow = Index(Joint::kRElbow), wrist = Index(Joint::kRWrist);
+  struct Run {
+    double length_error = 0;  // mean | |wrist - elbow| - 30 | on the occluded frames
+  };
+  auto run = [&](bool prior) {
+    ContourOptions o;
+    o.kinematic_prior = prior;
+    auto result = MakeContourTracker(o)->Track(clip, a);
+    EXPECT_TRUE(result.ok()) << result.status();
+    EXPECT_TRUE(ValidateSequence(result->sequence).ok());
+    Run r;
+    int n = 0;
+    for (int f = 1; f < T; ++f) {
+      if (4 * f < T || 4 * f > 3 * T) continue;  // the occluded frames
+      const Eigen::Vector2d e = result->sequence.at(f, elbow), w = result->sequence.at(f, wrist);
+      r.length_error += std::abs((w - e).norm() - 30.0);  // the forearm is 30 px
+      ++n;
+    }
+    r.length_error /= n;
+    return r;
+  };
+  // The hidden forearm's tracked direction is poor either way (the wrist
+  // tens of px off: nothing in the box says where it went); the prior keeps
+  // its length, which without it drifts by about half the bone.
+  constexpr double kLengthTolerance = 0.25 * 30.0;  // px: a quarter of the bone
+  const Run with = run(true), without = run(false);
+  EXPECT_LT(with.length_error, kLengthTolerance)
+      << "without the prior " << without.length_error << " px";
+  EXPECT_LT(with.length_error, 0.5 * without.length_error);
 }
 
 TEST(ContourLimb, UserOutlinesAreOrientedProximalToDistalCurveZeroOnPlusN) {
