@@ -54,12 +54,12 @@
 ABSL_FLAG(std::string, clips, "", "folder of clip folders (default: shared data/clips)");
 ABSL_FLAG(std::string, spacings, "60,30,15,10", "keyframe spacings N to evaluate");
 ABSL_FLAG(std::string, out, "track_out", "where results.csv and the plots go");
-ABSL_FLAG(std::string, trackers, "interpolate,lk,contour,contour_no_eq1,contour_no_color,contour_no_kinematic",
+ABSL_FLAG(std::string, trackers, "interpolate,lk,contour,contour_no_eq1,contour_no_color,contour_no_kinematic,contour_no_rigid",
           "runs to compare");
 ABSL_FLAG(bool, per_joint, false, "also print each run's mean error per key point");
 ABSL_FLAG(bool, per_frame, false,
-          "also print each frame to fix: the key points off by more than 5% of the height and their "
-          "errors (px)");
+          "also print each frame to fix: the key points off by more than 5% of the height, their "
+          "errors (px) and confidences");
 ABSL_FLAG(int, contour_max_iterations, -1,
           "override ContourOptions.energy.max_iterations (-1: the default; 0: the initial guess only)");
 ABSL_FLAG(std::string, overlay_frames, "7",
@@ -94,6 +94,10 @@ absl::StatusOr<std::unique_ptr<tracking::Tracker>> MakeRun(const std::string& na
   }
   if (name == "contour_no_kinematic") {
     o.kinematic_prior = false;
+    return tracking::MakeContourTracker(o);
+  }
+  if (name == "contour_no_rigid") {
+    o.rigid_fallback = false;
     return tracking::MakeContourTracker(o);
   }
   return tracking::MakeTracker(name);
@@ -144,7 +148,7 @@ Score Measure(const SkeletonSequence& seq, const Eigen::MatrixXd& truth,
       s.worst_px = std::max(s.worst_px, d);
       if (d > 0.05 * height) {
         off = true;
-        absl::StrAppendFormat(&detail, " %s %.1f", kJointNames[j], d);
+        absl::StrAppendFormat(&detail, " %s %.1f (c %.2f)", kJointNames[j], d, seq.confidence(f, j));
       }
       sum += d;
       s.per_joint[j] += d;

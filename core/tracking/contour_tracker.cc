@@ -22,6 +22,10 @@ namespace toonstyle::tracking {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// The fit error given to a region carried rigidly with the torso (no fit of
+// its own): that of a poor fit, FitQuality 0.5, so a direction that has the
+// region and fits it well outweighs it.
+constexpr double kFallbackRms = 0.1;
 // The key points on no limb, tracked with the torso region; head separately.
 // The limb each limb hangs from (LimbBones() order), -1 for the torso.
 constexpr int kLimbParent[kNumLimbs] = {-1, 0, -1, 2, -1, 4, -1, 6};
@@ -476,11 +480,24 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
         sb = PropagateRegion(*rb, frames, T, 0, hints, &rms_bwd);
         if (group.body) body_bwd = sb;
       }
+      // A keyframe whose region has no pixels (the head outside the frame)
+      // still has the point: it moves with the torso from there, so that
+      // the direction that has the region is checked against something.
+      if (options_.rigid_fallback && !group.body) {
+        if (!ra && ka && rb && body_fwd.size() == static_cast<size_t>(T + 1)) {
+          sa = body_fwd;
+          rms_fwd = std::vector<double>(T + 1, kFallbackRms);
+        }
+        if (!rb && kb && ra && body_bwd.size() == static_cast<size_t>(T + 1)) {
+          sb = body_bwd;
+          rms_bwd = std::vector<double>(T + 1, kFallbackRms);
+        }
+      }
       std::lock_guard<std::mutex> lock(mu);
       for (int f = 0; f <= T; ++f) {
         const double tau = T > 0 ? static_cast<double>(f) / T : 0.0;
         for (int j : joints) {
-          const bool has_a = ra && Finite(ka->points, j), has_b = rb && Finite(kb->points, j);
+          const bool has_a = !sa.empty() && Finite(ka->points, j), has_b = !sb.empty() && Finite(kb->points, j);
           if (!has_a && !has_b) continue;
           const Eigen::Vector2d pa = has_a ? sa[f].Apply(Point(ka->points, j)) : Eigen::Vector2d();
           const Eigen::Vector2d pb = has_b ? sb[f].Apply(Point(kb->points, j)) : Eigen::Vector2d();

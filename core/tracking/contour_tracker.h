@@ -60,6 +60,11 @@ struct ContourOptions {
   // confidence (ApplyKinematicPrior, contour_keypoints.h); false: the
   // tracked points as they are (ablation).
   bool kinematic_prior = true;
+  // A head, hand or foot region with no pixels at one keyframe (outside
+  // the frame) moves with the torso from there, as the other direction's
+  // estimate (blended and confidence-weighted like any); false: the one
+  // direction that has the region alone, at full confidence (ablation).
+  bool rigid_fallback = true;
 
   // Empty when valid; else names the field.
   bool IsValid(std::string* error) const;

@@ -478,6 +478,47 @@ TEST(ContourTracker, ForearmHiddenByABoxStaysAtItsBoneLength) {
   EXPECT_LT(with.length_error, 0.5 * without.length_error);
 }
 
+TEST(ContourTracker, HeadLeavingTheFrameAtAKeyframeMovesWithTheTorso) {
+  const int T = 8;
+  Clip clip;
+  std::vector<Eigen::MatrixXd> truth;
+  SyntheticFigure(T, false, &clip, &truth);
+  // The figure rises until its head (a disc of radius 14 at y = 65 + shift)
+  // and neck are wholly above the top edge at the last keyframe: the head's
+  // region there has no pixels.
+  for (int f = 0; f <= T; ++f) {
+    const double dy = -110.0 * f / T;
+    const cv::Mat m = (cv::Mat_<double>(2, 3) << 1, 0, 0, 0, 1, dy);
+    cv::Mat moved;
+    cv::warpAffine(clip.frames[f], moved, m, clip.frames[f].size(), cv::INTER_NEAREST,
+                   cv::BORDER_CONSTANT, cv::Scalar(215, 225, 205));
+    clip.frames[f] = moved;
+    truth[f].col(1).array() += dy;
+  }
+  const int head = Index(Joint::kHead);
+  ASSERT_LT(truth[T](Index(Joint::kNeck), 1) + 12, 0) << "head and neck outside the last frame";
+  Annotations a;
+  for (int f : {0, T}) {
+    Keyframe k;
+    k.frame = f;
+    k.points = truth[f];
+    a.keyframes.push_back(k);
+  }
+  auto head_error = [&](bool fallback) {
+    ContourOptions o;
+    o.rigid_fallback = fallback;
+    auto result = MakeContourTracker(o)->Track(clip, a);
+    EXPECT_TRUE(result.ok()) << result.status();
+    double e = 0;
+    for (int f = 1; f < T; ++f) e += (result->sequence.at(f, head) - truth[f].row(head).transpose()).norm();
+    return e / (T - 1);
+  };
+  constexpr double kHeadTolerance = 5.0;  // px, about a third of the head's radius
+  const double with = head_error(true), without = head_error(false);
+  EXPECT_LT(with, kHeadTolerance) << "without the fallback " << without << " px";
+  EXPECT_LT(with, 0.6 * without);
+}
+
 TEST(ContourLimb, UserOutlinesAreOrientedProximalToDistalCurveZeroOnPlusN) {
   const SplineBasis basis = MakeCatmullRomBasis(5, 16);
   const Eigen::Vector2d a(10, 10), b(110, 10);  // n = (0, 1): +n is down
