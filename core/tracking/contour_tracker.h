@@ -24,7 +24,13 @@
 //      pelvis-spine-thorax-neck chain), the head, hands and feet by their
 //      regions, forward and backward, blended as in step 1; every estimate
 //      of a point (a limb's, a region's) averaged with weight
-//      1 / (1 + (d / 0.05 h)^2), d its forward-backward distance.
+//      1 / (1 + (d / 0.05 h)^2), d its forward-backward distance; a head,
+//      hand or foot region with no pixels at one keyframe (outside the
+//      frame) moves with the torso from there instead (rigid_fallback);
+//   5. the bone-length prior (kinematic_prior; ApplyKinematicPrior in
+//      contour_keypoints.h): each limb joint and the head keep their
+//      direction from the parent joint, their length pulled to the bone's
+//      length interpolated between the keyframes by 1 - confidence.
 // Frames before the first or after the last keyframe get the one-sided
 // propagation of step 1 (no solve: nothing fixes the other end).
 // Confidence of a tracked point: 1 / (1 + (d / (0.05 h))^2) with d the
