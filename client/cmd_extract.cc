@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/ascii.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "client/commands.h"
@@ -41,6 +42,9 @@ constexpr char kExtractUsage[] =
     "  --annotations   the keyframe annotations (JSON)\n"
     "  --tracker T     contour (default: the paper's tracker), lk (Lucas-Kanade\n"
     "                  baseline) or interpolate (linear between keyframes)\n"
+    "  --option K=V    a tracker option over its default, repeatable (names:\n"
+    "                  core/tracking/README.md; e.g. sketch=0 turns Eq. 1 off,\n"
+    "                  window_size=31 for lk)\n"
     "  --overlay F     also write F (.mp4 or .gif): the clip with the tracked key\n"
     "                  points (green = confident ... red = not), bones and limb\n"
     "                  outlines drawn over it; keyframes ringed\n"
@@ -193,7 +197,7 @@ absl::Status WriteOverlay(const std::string& out, const std::string& clip_path,
 int RunExtract(const Endpoints& ep, const ArgList& argv) {
   const std::string cmd = "extract";
   ArgSpec spec;
-  spec.value_flags = {"annotations", "out", "tracker", "overlay", "character", "class", "fps"};
+  spec.value_flags = {"annotations", "out", "tracker", "overlay", "character", "class", "fps", "option"};
   int code = 0;
   auto args = ParseOrExit(cmd, argv, spec, kExtractUsage, &code);
   if (!args) return code;
@@ -231,6 +235,14 @@ int RunExtract(const Endpoints& ep, const ArgList& argv) {
   header.set_motion_class(args->GetOr("class", ""));
   header.set_fps(*fps);
   header.set_tracker(args->GetOr("tracker", "contour"));
+  for (const std::string& kv : args->GetAll("option")) {
+    const size_t eq = kv.find('=');
+    double value = 0;
+    if (eq == std::string::npos || eq == 0 || !absl::SimpleAtod(kv.substr(eq + 1), &value)) {
+      return UsageError(cmd, absl::InvalidArgumentError("--option '" + kv + "': expected NAME=NUMBER"), kExtractUsage);
+    }
+    (*header.mutable_tracker_options())[kv.substr(0, eq)] = value;
+  }
   ChunkSource source(header, clip_path, frames, *text);
 
   ExtractorClient extractor(ep.extractor, ep.timeout_s);

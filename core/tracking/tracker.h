@@ -18,6 +18,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -70,5 +71,22 @@ std::vector<std::string> KnownTrackers();
 
 // NotFound naming the known trackers for any other name.
 absl::StatusOr<std::unique_ptr<Tracker>> MakeTracker(std::string_view name);
+
+// Option name -> value, set over a tracker's defaults (what a client sends:
+// ClipHeader.tracker_options, `toonstyle extract --option name=value`).
+// Names are the option structs' fields (LkOptions; ContourOptions and its
+// EnergyOptions, e.g. "sketch" 0/1 for the Eq. 1 ablation); integers must be
+// whole, switches 0 or 1.
+using TrackerSettings = std::map<std::string, double>;
+
+// MakeTracker with settings. InvalidArgument naming the option for an
+// unknown name (listing the tracker's options), a non-integer or
+// non-finite value where one is needed, or a value the options' IsValid
+// refuses; NotFound for an unknown tracker.
+absl::StatusOr<std::unique_ptr<Tracker>> MakeTracker(std::string_view name, const TrackerSettings& settings);
+
+// The option names `name` takes (empty for interpolate; NotFound for an
+// unknown tracker).
+absl::StatusOr<std::vector<std::string>> TrackerOptionNames(std::string_view name);
 
 }  // namespace toonstyle::tracking

@@ -41,9 +41,12 @@ absl::Status ClipExtraction::CountBytes(size_t n, const char* what) {
 absl::Status ClipExtraction::AcceptHeader(const v1::ClipHeader& header) {
   if (has_header_) return absl::InvalidArgumentError("a second ClipHeader; send only one");
   const std::string name = header.tracker().empty() ? "interpolate" : header.tracker();
-  auto tracker = tracking::MakeTracker(name);
+  const tracking::TrackerSettings settings(header.tracker_options().begin(), header.tracker_options().end());
+  auto tracker = tracking::MakeTracker(name, settings);
   if (!tracker.ok()) {
-    return absl::InvalidArgumentError(absl::StrCat("header.tracker: ", tracker.status().message()));
+    const bool unknown_tracker = tracker.status().code() == absl::StatusCode::kNotFound;
+    return absl::InvalidArgumentError(absl::StrCat(unknown_tracker ? "header.tracker: " : "header.tracker_options: ",
+                                                   tracker.status().message()));
   }
   if (!std::isfinite(header.fps()) || header.fps() < 0 || header.fps() > 1000) {
     return absl::InvalidArgumentError("header.fps must be in [0, 1000] (0 = the video's, else 30)");

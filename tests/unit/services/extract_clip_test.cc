@@ -332,6 +332,15 @@ TEST_F(ExtractClipTest, BadUploadsAreRejectedClearlyAndTheServiceStaysUp) {
     ExpectError(Call({Header("optical")}), grpc::StatusCode::INVALID_ARGUMENT,
                 "known trackers: interpolate, lk");
   }
+  {  // a tracker option the tracker does not have, and one out of range
+    v1::ClipChunk h = Header("lk");
+    (*h.mutable_header()->mutable_tracker_options())["windowsize"] = 21;
+    ExpectError(Call({h}), grpc::StatusCode::INVALID_ARGUMENT,
+                "header.tracker_options: tracker option 'windowsize' is unknown for lk");
+    v1::ClipChunk r = Header("lk");
+    (*r.mutable_header()->mutable_tracker_options())["window_size"] = 2;
+    ExpectError(Call({r}), grpc::StatusCode::INVALID_ARGUMENT, "window_size");
+  }
   ExpectStillServing(mp4);
   // Every upload's temporary directory is gone, failed ones included.
   ASSERT_EQ(fs::temp_directory_path(), tmp.path());

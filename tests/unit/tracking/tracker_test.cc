@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "core/tracking/interpolate_tracker.h"
+#include "core/tracking/lk_tracker.h"
 
 namespace toonstyle::tracking {
 namespace {
@@ -46,6 +47,31 @@ TEST(TrackerRegistry, KnownNamesMakeTrackersOthersAreNotFound) {
   EXPECT_EQ(bad.status().code(), absl::StatusCode::kNotFound);
   EXPECT_THAT(std::string(bad.status().message()), HasSubstr("'optical'"));
   EXPECT_THAT(std::string(bad.status().message()), HasSubstr("interpolate, lk"));
+}
+
+TEST(TrackerRegistry, SettingsReachTheOptionsAndBadOnesAreNamed) {
+  auto lk = MakeTracker("lk", {{"window_size", 31}, {"max_fb_error", 3.5}});
+  ASSERT_TRUE(lk.ok()) << lk.status();
+  const auto* lk_tracker = dynamic_cast<const LkTracker*>(lk->get());
+  ASSERT_NE(lk_tracker, nullptr);
+  EXPECT_EQ(lk_tracker->options().window_size, 31);
+  EXPECT_EQ(lk_tracker->options().max_fb_error, 3.5);
+  EXPECT_TRUE(MakeTracker("contour", {{"sketch", 0}, {"kinematic_prior", 1}}).ok());
+  auto msg = [](std::string_view name, const TrackerSettings& s) {
+    return std::string(MakeTracker(name, s).status().message());
+  };
+  EXPECT_THAT(msg("lk", {{"window", 31}}), HasSubstr("tracker option 'window' is unknown for lk"));
+  EXPECT_THAT(msg("lk", {{"window_size", 30.5}}), HasSubstr("whole number"));
+  EXPECT_THAT(msg("lk", {{"window_size", 4}}), HasSubstr("window_size"));  // IsValid: odd, >= 3
+  EXPECT_THAT(msg("contour", {{"sketch", 2}}), HasSubstr("0 or 1"));
+  EXPECT_THAT(msg("contour", {{"control_points", 1}}), HasSubstr("control_points"));
+  EXPECT_THAT(msg("contour", {{"edge_weight", NAN}}), HasSubstr("finite"));
+  EXPECT_THAT(msg("interpolate", {{"x", 1}}), HasSubstr("its options: none"));
+  EXPECT_EQ(MakeTracker("optical", {}).status().code(), absl::StatusCode::kNotFound);
+  auto names = TrackerOptionNames("contour");
+  ASSERT_TRUE(names.ok());
+  EXPECT_THAT(*names, ::testing::Contains("sketch"));
+  EXPECT_TRUE(TrackerOptionNames("interpolate")->empty());
 }
 
 TEST(ValidateClip, NamesTheBadFrame) {
