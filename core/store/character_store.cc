@@ -39,38 +39,6 @@ std::mutex& WriteMutex() {
   static std::mutex mu;
   return mu;
 }
-std::mutex& InFlightMutex() {
-  static std::mutex mu;
-  return mu;
-}
-std::set<fs::path>& InFlight() {  // guarded by InFlightMutex()
-  static std::set<fs::path> s;
-  return s;
-}
-
-// A .tmp-* / .old-* directory registered as in flight for its lifetime and
-// removed (with whatever it holds) at the end.
-class ScopedWorkDir {
- public:
-  explicit ScopedWorkDir(fs::path dir) : dir_(std::move(dir)) {
-    std::lock_guard<std::mutex> lock(InFlightMutex());
-    InFlight().insert(dir_);
-  }
-  ~ScopedWorkDir() {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-    std::lock_guard<std::mutex> lock(InFlightMutex());
-    InFlight().erase(dir_);
-  }
-  ScopedWorkDir(const ScopedWorkDir&) = delete;
-  ScopedWorkDir& operator=(const ScopedWorkDir&) = delete;
-  const fs::path& path() const { return dir_; }
-
- private:
-  fs::path dir_;
-};
-
-
 absl::Status DataLoss(std::string_view name, std::string_view what) {
   return absl::DataLossError(absl::StrCat("character '", Sv(name), "': ", Sv(what)));
 }
@@ -436,18 +404,7 @@ absl::Status CharacterStore::Delete(std::string_view name) {
 
 absl::Status CharacterStore::RemoveStaleTemp(int* removed) {
   if (removed != nullptr) *removed = 0;
-  absl::StatusOr<std::vector<std::pair<std::string, bool>>> entries = ListDir(root_);
-  if (!entries.ok()) return entries.status();
-  std::lock_guard<std::mutex> lock(InFlightMutex());
-  for (const auto& [name, is_dir] : *entries) {
-    const fs::path p = root_ / name;
-    if (!(name.starts_with(".tmp-") || name.starts_with(".old-")) || InFlight().count(p)) continue;
-    std::error_code ec;
-    fs::remove_all(p, ec);
-    if (ec) return ErrnoStatus(ec.value(), "cannot remove stale temp", p);
-    if (removed != nullptr) ++*removed;
-  }
-  return absl::OkStatus();
+  return RemoveStaleWorkDirs(root_, {".tmp-", ".old-"}, removed);
 }
 
 }  // namespace toonstyle::store

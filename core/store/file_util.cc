@@ -8,11 +8,14 @@
 
 #include <openssl/evp.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
 #include <ctime>
+#include <mutex>
 #include <random>
+#include <set>
 
 #include "absl/strings/str_cat.h"
 #include "core/store/strings.h"
@@ -164,6 +167,47 @@ std::string RandomHex() {
   std::random_device rd;
   const uint64_t r = (uint64_t{rd()} << 32) ^ rd();
   return absl::StrCat(::getpid(), "-", absl::Hex(r, absl::kZeroPad16));
+}
+
+namespace {
+std::mutex& InFlightMutex() {
+  static std::mutex mu;
+  return mu;
+}
+std::set<std::filesystem::path>& InFlight() {  // guarded by InFlightMutex()
+  static std::set<std::filesystem::path> s;
+  return s;
+}
+}  // namespace
+
+ScopedWorkDir::ScopedWorkDir(std::filesystem::path dir) : dir_(std::move(dir)) {
+  std::lock_guard<std::mutex> lock(InFlightMutex());
+  InFlight().insert(dir_);
+}
+
+ScopedWorkDir::~ScopedWorkDir() {
+  std::error_code ec;
+  std::filesystem::remove_all(dir_, ec);
+  std::lock_guard<std::mutex> lock(InFlightMutex());
+  InFlight().erase(dir_);
+}
+
+absl::Status RemoveStaleWorkDirs(const std::filesystem::path& dir, const std::vector<std::string>& prefixes,
+                                 int* removed) {
+  absl::StatusOr<std::vector<std::pair<std::string, bool>>> entries = ListDir(dir);
+  if (!entries.ok()) return entries.status();
+  std::lock_guard<std::mutex> lock(InFlightMutex());
+  for (const auto& [name, is_dir] : *entries) {
+    const std::filesystem::path p = dir / name;
+    const bool work = std::any_of(prefixes.begin(), prefixes.end(),
+                                  [&](const std::string& pre) { return name.starts_with(pre); });
+    if (!work || InFlight().count(p) > 0) continue;
+    std::error_code ec;
+    std::filesystem::remove_all(p, ec);
+    if (ec) return ErrnoStatus(ec.value(), "cannot remove stale temp", p);
+    if (removed != nullptr) ++*removed;
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace toonstyle::store

@@ -53,6 +53,28 @@ std::string NowIso8601Utc();
 // names): temp directory names that concurrent writers never share.
 std::string RandomHex();
 
+// A write's work directory (".tmp-*", ".old-*"): registered as in flight
+// (process-wide) for the object's lifetime, so RemoveStaleWorkDirs never
+// takes it, and removed with whatever it holds at the end. Register before
+// creating the directory.
+class ScopedWorkDir {
+ public:
+  explicit ScopedWorkDir(std::filesystem::path dir);
+  ~ScopedWorkDir();
+  ScopedWorkDir(const ScopedWorkDir&) = delete;
+  ScopedWorkDir& operator=(const ScopedWorkDir&) = delete;
+  const std::filesystem::path& path() const { return dir_; }
+
+ private:
+  std::filesystem::path dir_;
+};
+
+// Removes the entries of `dir` whose names start with one of `prefixes` and
+// that no ScopedWorkDir of this process holds (leftovers of crashed
+// writes); adds their count to *removed (if given).
+absl::Status RemoveStaleWorkDirs(const std::filesystem::path& dir, const std::vector<std::string>& prefixes,
+                                 int* removed);
+
 // `errno` as a status with a message naming `what` and `path`.
 absl::Status ErrnoStatus(int err, std::string_view what,
                          const std::filesystem::path& path);

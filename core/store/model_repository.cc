@@ -29,16 +29,6 @@ std::mutex& WriteMutex() {
   static std::mutex mu;
   return mu;
 }
-std::mutex& InFlightMutex() {
-  static std::mutex mu;
-  return mu;
-}
-std::set<fs::path>& InFlight() {  // guarded by InFlightMutex()
-  static std::set<fs::path> s;
-  return s;
-}
-
-
 // A committed version's directory name: digits, no leading zero, fits.
 bool ParseVersionName(std::string_view name, int64_t* v) {
   if (name.empty() || name.size() > 18 || name[0] == '0') return false;
@@ -102,22 +92,10 @@ absl::StatusOr<int64_t> ModelRepository::WriteVersion(
   fs::create_directories(model_dir, ec);
   if (ec) return ErrnoStatus(ec.value(), "cannot create", model_dir);
 
-  const fs::path tmp = model_dir / absl::StrCat(".tmp-", RandomHex());
-  {
-    // Registered before it exists, so RemoveStaleTemp never races it.
-    std::lock_guard<std::mutex> lock(InFlightMutex());
-    InFlight().insert(tmp);
-  }
-  // Whatever happens below (short of a crash), the temp dir goes away.
-  struct Cleanup {
-    fs::path dir;
-    ~Cleanup() {
-      std::error_code e;
-      fs::remove_all(dir, e);
-      std::lock_guard<std::mutex> lock(InFlightMutex());
-      InFlight().erase(dir);
-    }
-  } cleanup{tmp};
+  // Registered before it exists, so RemoveStaleTemp never races it; whatever
+  // happens below (short of a crash), the temp dir goes away.
+  const ScopedWorkDir work(model_dir / absl::StrCat(".tmp-", RandomHex()));
+  const fs::path& tmp = work.path();
   auto hook = [&](std::string_view stage) {
     if (options_.fault_injection) options_.fault_injection(stage);
   };
@@ -343,19 +321,8 @@ absl::Status ModelRepository::RemoveStaleTemp(int* removed) {
   if (removed != nullptr) *removed = 0;
   absl::StatusOr<std::vector<std::string>> models = ListModels();
   if (!models.ok()) return models.status();
-  std::lock_guard<std::mutex> lock(InFlightMutex());
   for (const std::string& model : *models) {
-    absl::StatusOr<std::vector<std::pair<std::string, bool>>> entries =
-        ListDir(root_ / model);
-    if (!entries.ok()) return entries.status();
-    for (const auto& [name, is_dir] : *entries) {
-      const fs::path p = root_ / model / name;
-      if (!name.starts_with(".tmp-") || InFlight().count(p)) continue;
-      std::error_code ec;
-      fs::remove_all(p, ec);
-      if (ec) return ErrnoStatus(ec.value(), "cannot remove stale temp", p);
-      if (removed != nullptr) ++*removed;
-    }
+    if (absl::Status s = RemoveStaleWorkDirs(root_ / model, {".tmp-"}, removed); !s.ok()) return s;
   }
   return absl::OkStatus();
 }
