@@ -1,5 +1,5 @@
 toonstyle_add_test(toonstyle_raster_test
-  SOURCES skeleton_renderer_test.cc spineboy_render_test.cc video_test.cc panels_test.cc
+  SOURCES skeleton_renderer_test.cc rig_clip_render_test.cc video_test.cc panels_test.cc
     frame_prefetch_test.cc
   DEPS toonstyle::raster toonstyle::sample toonstyle::io)
 # The mesh rasterizer and compositor (issue 8), on synthetic data only;

@@ -4,7 +4,7 @@ toonstyle_add_test(toonstyle_skeleton_test
     sequence_io_test.cc
     unify_test.cc
     feature_map_test.cc
-    spineboy_test.cc
+    rig_clip_unify_test.cc
     bones_test.cc
     contacts_test.cc
   DEPS
