@@ -14,6 +14,8 @@ toonstyle_add_library(store
     dataset_store.cc
     sqlite_util.cc
     sqlite_dataset_store.cc
+    job_store.cc
+    sqlite_job_store.cc
   PUBLIC_DEPS
     Eigen3::Eigen
     absl::status

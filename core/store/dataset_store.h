@@ -4,6 +4,7 @@
 //
 // DatasetStore is the abstract seam; OpenSqliteDatasetStore is the one
 // implementation today (PostgreSQL can follow behind the same interface).
+// The same database holds the training jobs (jobs(), job_store.h).
 // Sequences get ids increasing in insertion order; LoadSequences returns
 // them in that order with every SkeletonSequence field as it was added,
 // NaN points included.
@@ -24,6 +25,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/skeleton/sequence.h"
+#include "core/store/job_store.h"
 
 namespace toonstyle::store {
 
@@ -71,6 +73,9 @@ class DatasetStore {
       std::string_view dataset) const = 0;
   // Removes the dataset and its sequences; NotFound if absent.
   virtual absl::Status DeleteDataset(std::string_view name) = 0;
+
+  // The training jobs kept in the same database; lives as long as the store.
+  virtual JobStore& jobs() = 0;
 };
 
 // Opens or creates the SQLite database `db_file` (its parent directory is

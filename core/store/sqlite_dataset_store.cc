@@ -1,9 +1,10 @@
 // SQLite implementation of DatasetStore.
 //
-// Schema (user_version 1): datasets(id, name UNIQUE, created_at) and
+// Schema (user_version 2): datasets(id, name UNIQUE, created_at) and
 // sequences(id AUTOINCREMENT, dataset_id, the SkeletonSequence metadata
 // columns, num_frames, points_cols, confidence_rows/cols, points BLOB,
-// confidence BLOB). BLOBs are row-major little-endian doubles (blob.h), so
+// confidence BLOB); version 2 adds the jobs table (sqlite_job_store.h), and
+// a version 1 file is migrated on open. BLOBs are row-major little-endian doubles (blob.h), so
 // NaN bit patterns round-trip. One connection behind a mutex: SQLite's own
 // per-connection serialization would give no more parallelism.
 #include <sqlite3.h>
@@ -14,13 +15,14 @@
 #include "core/store/blob.h"
 #include "core/store/dataset_store.h"
 #include "core/store/names.h"
+#include "core/store/sqlite_job_store.h"
 #include "core/store/sqlite_util.h"
 #include "core/store/strings.h"
 
 namespace toonstyle::store {
 namespace {
 
-constexpr int kSchemaVersion = 1;
+constexpr int kSchemaVersion = 2;
 
 constexpr const char* kSchemaV1 = R"sql(
 CREATE TABLE datasets(
@@ -48,7 +50,7 @@ CREATE INDEX sequences_by_dataset ON sequences(dataset_id, id);
 
 class SqliteDatasetStore final : public DatasetStore {
  public:
-  explicit SqliteDatasetStore(sqlite3* db) : db_(db) {}
+  explicit SqliteDatasetStore(sqlite3* db) : db_(db), jobs_(db, &mu_) {}
   ~SqliteDatasetStore() override { sqlite3_close_v2(db_); }
 
   absl::Status Init(const std::filesystem::path& file) {
@@ -181,6 +183,8 @@ class SqliteDatasetStore final : public DatasetStore {
     return st.ok() ? end : st;
   }
 
+  JobStore& jobs() override { return jobs_; }
+
  private:
   absl::Status CreateSchemaInTransaction(const std::filesystem::path& file) {
     int64_t version = 0;
@@ -190,13 +194,17 @@ class SqliteDatasetStore final : public DatasetStore {
       if (!s.status().ok()) return s.status();
     }
     if (version == kSchemaVersion) return absl::OkStatus();
-    if (version != 0) {
+    if (version < 0 || version > kSchemaVersion) {
       return absl::FailedPreconditionError(absl::StrCat(
           "'", file.string(), "' has dataset schema version ", version,
           "; this build understands ", kSchemaVersion));
     }
-    if (absl::Status st = Exec(db_, kSchemaV1); !st.ok()) return st;
-    return Exec(db_, "PRAGMA user_version = 1");
+    if (version == 0) {
+      if (absl::Status st = Exec(db_, kSchemaV1); !st.ok()) return st;
+    }
+    // 1 -> 2: the training jobs.
+    if (absl::Status st = Exec(db_, kSqliteJobsSchema); !st.ok()) return st;
+    return Exec(db_, "PRAGMA user_version = 2");
   }
 
   absl::StatusOr<int64_t> FindDataset(std::string_view name) const {
@@ -315,7 +323,8 @@ class SqliteDatasetStore final : public DatasetStore {
   }
 
   sqlite3* db_;
-  mutable std::mutex mu_;  // serializes all use of db_
+  mutable std::mutex mu_;  // serializes all use of db_ (jobs_ too)
+  SqliteJobStore jobs_;
 };
 
 }  // namespace

@@ -35,9 +35,21 @@ absl::StatusOr<std::unique_ptr<ModelCore>> ModelCore::Create(
     core->logger_->info("event=stale_temp_removed count={}", removed);
   }
   ModelCore* raw = core.get();
+  // One process owns the SQLite file: every unfinished job is an orphan of
+  // a process that died (kill -9, crash, power loss).
+  auto orphans = core->datasets_->jobs().FailInterruptedJobs(
+      "interrupted: the model service stopped");
+  if (!orphans.ok()) return orphans.status();
+  for (const store::JobRecord& j : *orphans) {
+    core->logger_->warn("event=job_interrupted job={} model={} message=\"{}\"", j.id,
+                        j.model, j.message);
+  }
+  TrainingJobsOptions job_options;
+  job_options.workers = options.training_workers;
   core->jobs_ = std::make_unique<TrainingJobs>(
-      options.training_workers,
-      [raw](const JobSpec& spec, JobControl& control) { return raw->RunJob(spec, control); });
+      job_options, &core->datasets_->jobs(),
+      [raw](const JobSpec& spec, JobControl& control) { return raw->RunJob(spec, control); },
+      core->logger_);
   return core;
 }
 
@@ -89,8 +101,9 @@ absl::StatusOr<JobSnapshot> ModelCore::StartTraining(const JobSpec& spec) {
     return absl::FailedPreconditionError(
         absl::StrCat("dataset '", spec.dataset, "' has no sequences"));
   }
-  JobSnapshot snap = jobs_->Submit(spec);
-  logger_->info("event=job_queued job={} model={} dataset={} rank={}", snap.id,
+  absl::StatusOr<JobSnapshot> snap = jobs_->Submit(spec);
+  if (!snap.ok()) return snap.status();
+  logger_->info("event=job_queued job={} model={} dataset={} rank={}", snap->id,
                 spec.model, spec.dataset, spec.options.rank);
   return snap;
 }

@@ -242,7 +242,9 @@ grpc::Status ModelServiceImpl::GetJob(grpc::ServerContext*, const v1::GetJobRequ
 
 grpc::Status ModelServiceImpl::ListJobs(grpc::ServerContext*, const v1::ListJobsRequest*,
                                         v1::ListJobsResponse* resp) {
-  for (const auto& s : core_->jobs().List()) FillJob(s, resp->add_jobs());
+  auto jobs = core_->jobs().List();
+  if (!jobs.ok()) return Fail("ListJobs", jobs.status());
+  for (const auto& s : *jobs) FillJob(s, resp->add_jobs());
   return grpc::Status::OK;
 }
 

@@ -4,8 +4,16 @@
 // threads, independent of any RPC: a client that disconnects while watching
 // does not stop it. Progress (stage, iteration, objective) is published into
 // the job's snapshot; watchers block in WaitForChange until the snapshot's
-// sequence number moves past the one they saw. Jobs live in memory (the
-// models they produce are persisted by the runner).
+// sequence number moves past the one they saw.
+//
+// Every job is also a row of the job store (core/store/job_store.h, the
+// dataset database): the store gives out the ids (never reused across
+// restarts), and each state change is written through at once, progress at
+// most every `progress_interval`, so that after a crash the row holds the
+// last objective and iteration (ModelCore marks such rows failed at start).
+// Jobs this process runs are kept in memory for the watchers; Get, List,
+// Cancel and WaitForChange fall back to the store for older ones. A store
+// write that fails is logged and the job goes on.
 //
 // Thread-safety: every public method is safe to call from any thread.
 #pragma once
@@ -26,10 +34,15 @@
 
 #include "absl/status/statusor.h"
 #include "core/factorization/nnsf_options.h"
+#include "core/store/job_store.h"
+
+namespace spdlog {
+class logger;
+}
 
 namespace toonstyle::service {
 
-enum class JobState { kQueued, kRunning, kSucceeded, kFailed, kCancelled };
+using JobState = store::JobState;
 
 struct JobSpec {
   std::string model;
@@ -70,17 +83,31 @@ class JobControl {
 using JobRunner =
     std::function<absl::StatusOr<int64_t>(const JobSpec&, JobControl&)>;
 
+struct TrainingJobsOptions {
+  // Jobs run at once (worker threads); at least 1.
+  int workers = 1;
+  // Least time between two progress writes of one job to the store; state
+  // and stage changes are written at once.
+  std::chrono::milliseconds progress_interval{500};
+  // Stored as each job's owner; empty = "<host>:<pid>:<start time>".
+  std::string owner;
+};
+
 class TrainingJobs {
  public:
-  TrainingJobs(int workers, JobRunner runner);
+  // `store` must outlive this object; `logger` may be null.
+  TrainingJobs(TrainingJobsOptions options, store::JobStore* store,
+               JobRunner runner, std::shared_ptr<spdlog::logger> logger);
   ~TrainingJobs();  // cancels what runs, joins the workers
   TrainingJobs(const TrainingJobs&) = delete;
   TrainingJobs& operator=(const TrainingJobs&) = delete;
 
-  // Queues a job; returns its snapshot (with the new id).
-  JobSnapshot Submit(JobSpec spec);
+  // Records and queues a job; returns its snapshot (with the new id), or
+  // the store's error (nothing queued then).
+  absl::StatusOr<JobSnapshot> Submit(JobSpec spec);
   absl::StatusOr<JobSnapshot> Get(const std::string& id) const;
-  std::vector<JobSnapshot> List() const;
+  // Every job in the store, oldest first (live ones as in memory).
+  absl::StatusOr<std::vector<JobSnapshot>> List() const;
   // Requests cancellation; a queued job is cancelled at once.
   absl::StatusOr<JobSnapshot> Cancel(const std::string& id);
   // Blocks until the job's sequence exceeds `after` or `timeout` passes.
@@ -94,8 +121,13 @@ class TrainingJobs {
   struct Job;
   class Control;
   void WorkerLoop();
+  // Writes the job's snapshot to the store unless that sequence is written.
+  void Persist(const std::shared_ptr<Job>& job);
 
+  const TrainingJobsOptions options_;
+  store::JobStore* const store_;
   JobRunner runner_;
+  std::shared_ptr<spdlog::logger> logger_;
   mutable std::mutex mu_;
   mutable std::condition_variable changed_;
   std::condition_variable work_;
@@ -103,7 +135,6 @@ class TrainingJobs {
   std::deque<std::shared_ptr<Job>> queue_;
   std::vector<std::thread> workers_;
   bool stopping_ = false;
-  uint64_t next_id_ = 1;
 };
 
 }  // namespace toonstyle::service

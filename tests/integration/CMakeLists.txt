@@ -22,3 +22,16 @@ target_compile_definitions(toonstyle_eval_integration_test PRIVATE
   TOONSTYLE_MODEL_BIN="$<TARGET_FILE:toonstyle-model>"
   TOONSTYLE_RENDERER_BIN="$<TARGET_FILE:toonstyle-renderer>")
 add_dependencies(toonstyle_eval_integration_test toonstyle-eval)
+
+# Issue 10, state that survives: jobs across kill -9 and restart, refused
+# model versions, SIGTERM mid-work, the ports a server listens on.
+toonstyle_add_test(toonstyle_state_integration_test
+  SOURCES state_test.cc cluster.cc
+  DEPS toonstyle::proto toonstyle::service_common toonstyle::sample toonstyle::skeleton)
+target_compile_definitions(toonstyle_state_integration_test PRIVATE
+  TOONSTYLE_EXTRACTOR_BIN="$<TARGET_FILE:toonstyle-extractor>"
+  TOONSTYLE_MODEL_BIN="$<TARGET_FILE:toonstyle-model>"
+  TOONSTYLE_RENDERER_BIN="$<TARGET_FILE:toonstyle-renderer>"
+  TOONSTYLE_CLI_BIN="$<TARGET_FILE:toonstyle>")
+add_dependencies(toonstyle_state_integration_test
+  toonstyle-extractor toonstyle-model toonstyle-renderer toonstyle)

@@ -83,7 +83,10 @@ ServiceCluster::~ServiceCluster() {
 }
 
 bool ServiceCluster::Start(std::string* error, double timeout_s) {
+  std::vector<ServiceProcess*> started;
   for (auto& p : procs_) {
+    if (p.pid > 0) continue;  // still running
+    started.push_back(&p);
     const auto port_file = work_ / (p.name + ".port");
     std::filesystem::remove(port_file);  // a restart must not read the old port
     p.log = work_ / (p.name + ".log");
@@ -99,7 +102,8 @@ bool ServiceCluster::Start(std::string* error, double timeout_s) {
     p.pid = Spawn(argv, {}, p.log);
   }
   const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
-  for (auto& p : procs_) {
+  for (ServiceProcess* started_process : started) {
+    ServiceProcess& p = *started_process;
     const auto port_file = work_ / (p.name + ".port");
     while (!std::filesystem::exists(port_file)) {
       if (Clock::now() > deadline || WaitFor(p.pid, 0) != -2) {
@@ -119,6 +123,15 @@ bool ServiceCluster::Start(std::string* error, double timeout_s) {
     }
   }
   return true;
+}
+
+void ServiceCluster::Kill(const std::string& name) {
+  for (auto& p : procs_) {
+    if (p.name != name || p.pid <= 0) continue;
+    kill(p.pid, SIGKILL);
+    WaitFor(p.pid, 10);
+    p.pid = -1;
+  }
 }
 
 std::map<std::string, int> ServiceCluster::Stop(double timeout_s) {

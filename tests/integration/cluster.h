@@ -32,9 +32,12 @@ class ServiceCluster {
   explicit ServiceCluster(std::filesystem::path work);
   ~ServiceCluster();  // kills whatever still runs
 
-  // Starts every service (again after Stop: the data stays); false (with
-  // *error) if one fails to come up within `timeout_s`.
+  // Starts every service that is not running (all again after Stop: the
+  // data stays); false (with *error) if one fails to come up within
+  // `timeout_s`.
   bool Start(std::string* error, double timeout_s = 60);
+  // SIGKILL to one service (a crash), reaped; Start brings it back.
+  void Kill(const std::string& name);
   // SIGTERM to each, waits up to `timeout_s`; returns name -> exit code
   // (-1 when it had to be killed).
   std::map<std::string, int> Stop(double timeout_s = 30);

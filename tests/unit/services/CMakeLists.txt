@@ -14,3 +14,8 @@ toonstyle_add_test(toonstyle_services_test
     toonstyle_renderer_lib
     toonstyle_client_args
     toonstyle::sample)
+
+# The model service's job queue on a real SQLite job store.
+toonstyle_add_test(toonstyle_training_jobs_test
+  SOURCES training_jobs_test.cc
+  DEPS toonstyle_model_lib toonstyle::store)

@@ -5,6 +5,7 @@ toonstyle_add_test(toonstyle_store_test
     model_repository_test.cc
     character_store_test.cc
     dataset_store_test.cc
+    job_store_test.cc
   DEPS
     toonstyle::store
     toonstyle::test_support

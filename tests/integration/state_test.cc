@@ -1,0 +1,165 @@
+// Integration, issue 10 "state that survives": the real service binaries
+// killed and restarted. Training jobs outlive a kill -9 of the model
+// service (reported failed with their last progress, ids never reused).
+#include <gtest/gtest.h>
+#include <grpcpp/grpcpp.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <thread>
+
+#include "core/sample/motion_generator.h"
+#include "services/common/convert.h"
+#include "tests/integration/cluster.h"
+#include "toonstyle/v1/model.grpc.pb.h"
+
+namespace toonstyle::testing {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+fs::path WorkDir(const std::string& name) {
+  return fs::temp_directory_path() /
+         ("toonstyle_state_" + name + "_" + std::to_string(getpid()));
+}
+
+template <typename Stub, typename Req, typename Resp>
+grpc::Status Call(grpc::Status (Stub::*method)(grpc::ClientContext*, const Req&, Resp*),
+                  Stub* stub, const Req& req, Resp* resp) {
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  return (stub->*method)(&ctx, req, resp);
+}
+
+v1::Job GetJob(v1::ModelService::Stub* model, const std::string& id) {
+  v1::GetJobRequest req;
+  req.set_id(id);
+  v1::Job job;
+  const grpc::Status st = Call(&v1::ModelService::Stub::GetJob, model, req, &job);
+  EXPECT_TRUE(st.ok()) << id << ": " << st.error_message();
+  return job;
+}
+
+bool Terminal(const v1::Job& job) {
+  return job.state() == v1::JOB_STATE_SUCCEEDED || job.state() == v1::JOB_STATE_FAILED ||
+         job.state() == v1::JOB_STATE_CANCELLED;
+}
+
+v1::Job WaitForJob(v1::ModelService::Stub* model, const std::string& id) {
+  v1::Job job;
+  for (int i = 0; i < 1200; ++i) {
+    job = GetJob(model, id);
+    if (Terminal(job)) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return job;
+}
+
+void AddSampleDataset(v1::ModelService::Stub* model) {
+  v1::AddSequencesRequest add;
+  add.set_dataset("sample");
+  add.set_create_if_missing(true);
+  const auto lib = sample::GenerateSampleLibrary({});
+  ASSERT_TRUE(lib.ok()) << lib.status();
+  for (const auto& s : *lib) *add.add_sequences() = service::ToProto(s);
+  v1::AddSequencesResponse added;
+  const grpc::Status st = Call(&v1::ModelService::Stub::AddSequences, model, add, &added);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+}
+
+v1::TrainRequest Training(int max_iter) {
+  v1::TrainRequest train;
+  train.set_dataset("sample");
+  train.set_model("m");
+  train.mutable_options()->set_rank(10);
+  train.mutable_options()->set_max_iter(max_iter);
+  train.mutable_options()->set_pooled_iter(max_iter);
+  train.mutable_options()->set_tol(1e-300);  // never converges: runs to max_iter
+  return train;
+}
+
+TEST(StateSurvives, JobKilledMidTrainingIsFailedAfterRestartAndIdsAreNotReused) {
+  ServiceCluster cluster(WorkDir("kill9"));
+  std::string error;
+  ASSERT_TRUE(cluster.Start(&error)) << error;
+  auto model = v1::ModelService::NewStub(cluster.Channel("model"));
+  AddSampleDataset(model.get());
+
+  // One job that finishes, one that a kill -9 interrupts.
+  v1::StartTrainingResponse done_start;
+  ASSERT_TRUE(Call(&v1::ModelService::Stub::StartTraining, model.get(), Training(20),
+                   &done_start).ok());
+  const v1::Job done = WaitForJob(model.get(), done_start.job().id());
+  ASSERT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED) << done.message();
+
+  v1::StartTrainingResponse long_start;
+  ASSERT_TRUE(Call(&v1::ModelService::Stub::StartTraining, model.get(), Training(20000),
+                   &long_start).ok());
+  const std::string killed_id = long_start.job().id();
+  v1::Job seen;
+  const auto deadline = Clock::now() + std::chrono::seconds(60);
+  do {
+    seen = GetJob(model.get(), killed_id);
+    ASSERT_FALSE(Terminal(seen)) << "finished before the kill: " << seen.message();
+    ASSERT_LT(Clock::now(), deadline) << "no progress within 60 s";
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  } while (seen.total_iterations() < 20);
+  // Longer than the progress write interval (500 ms): what we saw is stored.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+  ASSERT_FALSE(Terminal(GetJob(model.get(), killed_id)));
+  cluster.Kill("model");
+
+  ASSERT_TRUE(cluster.Start(&error)) << error;  // only the model restarts
+  model = v1::ModelService::NewStub(cluster.Channel("model"));
+  const v1::Job after = GetJob(model.get(), killed_id);
+  EXPECT_EQ(after.state(), v1::JOB_STATE_FAILED) << after.message();
+  EXPECT_NE(after.message().find("interrupted"), std::string::npos) << after.message();
+  EXPECT_NE(after.message().find("last objective"), std::string::npos) << after.message();
+  EXPECT_GE(after.total_iterations(), seen.total_iterations());
+  EXPECT_GT(after.iteration(), 0);
+  EXPECT_TRUE(std::isfinite(after.objective()) && after.objective() > 0) << after.objective();
+  EXPECT_EQ(after.model(), "m");
+  EXPECT_EQ(after.dataset(), "sample");
+
+  // History: the finished job is still there, as it was.
+  const v1::Job done_after = GetJob(model.get(), done.id());
+  EXPECT_EQ(done_after.state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(done_after.version(), done.version());
+  v1::ListJobsResponse list;
+  ASSERT_TRUE(Call(&v1::ModelService::Stub::ListJobs, model.get(), v1::ListJobsRequest(),
+                   &list).ok());
+  ASSERT_EQ(list.jobs_size(), 2);
+  EXPECT_EQ(list.jobs(0).id(), done.id());
+  EXPECT_EQ(list.jobs(1).id(), killed_id);
+  EXPECT_EQ(list.jobs(1).state(), v1::JOB_STATE_FAILED);
+  {  // watching a stored job gives its final state and ends
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    v1::WatchJobRequest w;
+    w.set_id(killed_id);
+    auto reader = model->WatchJob(&ctx, w);
+    v1::JobEvent ev;
+    ASSERT_TRUE(reader->Read(&ev));
+    EXPECT_EQ(ev.job().state(), v1::JOB_STATE_FAILED);
+    while (reader->Read(&ev)) {
+    }
+    EXPECT_TRUE(reader->Finish().ok());
+  }
+
+  // A new job gets a new id, not job-000001 again.
+  v1::StartTrainingResponse next;
+  ASSERT_TRUE(Call(&v1::ModelService::Stub::StartTraining, model.get(), Training(20),
+                   &next).ok());
+  EXPECT_NE(next.job().id(), killed_id);
+  EXPECT_NE(next.job().id(), done.id());
+  EXPECT_GT(next.job().id(), killed_id);
+  EXPECT_EQ(WaitForJob(model.get(), next.job().id()).state(), v1::JOB_STATE_SUCCEEDED);
+  const auto codes = cluster.Stop();
+  for (const auto& [name, code] : codes) EXPECT_EQ(code, 0) << name << cluster.Logs(name);
+  if (!HasFailure()) fs::remove_all(cluster.work());
+}
+
+}  // namespace
+}  // namespace toonstyle::testing
