@@ -36,6 +36,10 @@ constexpr char kEncodeUsage[] =
     "Writes the clip's codes U (#frames by rank) as CSV.\n";
 
 void PrintVersion(const v1::ModelVersion& v) {
+  if (!v.refused().empty()) {
+    std::cout << "  version " << v.version() << "  REFUSED: " << v.refused() << "\n";
+    return;
+  }
   std::cout << "  version " << v.version() << "  mode " << v.mode() << "  rank "
             << v.rank() << "  characters [" << absl::StrJoin(v.characters(), ", ")
             << "]  classes [" << absl::StrJoin(v.motion_classes(), ", ")

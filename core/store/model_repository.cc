@@ -317,6 +317,31 @@ absl::StatusOr<json> ModelRepository::ReadMeta(std::string_view model,
   return meta;
 }
 
+absl::StatusOr<std::string> ModelRepository::Fingerprint(std::string_view model,
+                                                         int64_t version) const {
+  if (absl::Status st = ValidateName("model name", model); !st.ok()) return st;
+  const fs::path dir = root_ / std::string(model) / std::to_string(version);
+  std::error_code ec;
+  if (version <= 0 || !fs::is_directory(dir, ec)) {
+    return absl::NotFoundError(
+        absl::StrCat("model '", Sv(model), "' has no version ", version));
+  }
+  absl::StatusOr<std::vector<std::pair<std::string, bool>>> entries = ListDir(dir);
+  if (!entries.ok()) return entries.status();
+  std::sort(entries->begin(), entries->end());
+  std::string out;
+  for (const auto& [name, is_dir] : *entries) {
+    struct stat st {};
+    if (::lstat((dir / name).c_str(), &st) != 0) {
+      absl::StrAppend(&out, name, ":gone;");  // raced a change: differs anyway
+      continue;
+    }
+    absl::StrAppend(&out, name, ":", st.st_ino, ":", st.st_size, ":",
+                    st.st_mtim.tv_sec, ".", st.st_mtim.tv_nsec, ";");
+  }
+  return out;
+}
+
 absl::Status ModelRepository::RemoveStaleTemp(int* removed) {
   if (removed != nullptr) *removed = 0;
   absl::StatusOr<std::vector<std::string>> models = ListModels();

@@ -93,6 +93,14 @@ class ModelRepository {
   absl::StatusOr<nlohmann::json> ReadMeta(std::string_view model,
                                           int64_t version) const;
 
+  // What the version's files look like without reading them: every entry's
+  // name, inode, byte count and modification time (ns), sorted by name. A
+  // changed, replaced, added or removed file changes it, so a caller can
+  // remember a verdict on a version (e.g. refused) until then. NotFound for
+  // an unknown version.
+  absl::StatusOr<std::string> Fingerprint(std::string_view model,
+                                          int64_t version) const;
+
   // Removes .tmp-* directories left by crashed writers, except those being
   // written right now by this process. Call it at startup: another process's
   // in-flight write cannot be told apart from a crashed one.

@@ -27,6 +27,8 @@ absl::StatusOr<std::unique_ptr<ModelCore>> ModelCore::Create(
   auto repo = store::ModelRepository::Open(options.data_dir / "models");
   if (!repo.ok()) return repo.status();
   core->repo_ = std::move(*repo);
+  core->models_ = std::make_unique<ModelCache>(core->repo_.get(), options.model_cache_size,
+                                               core->logger_);
   int removed = 0;
   if (absl::Status st = core->repo_->RemoveStaleTemp(&removed); !st.ok()) {
     core->logger_->warn("event=stale_temp_cleanup_failed message=\"{}\"",
@@ -145,53 +147,7 @@ absl::StatusOr<int64_t> ModelCore::RunJob(const JobSpec& spec, JobControl& contr
 
 absl::StatusOr<LoadedModel> ModelCore::GetModel(const std::string& name,
                                                 int64_t version) {
-  if (version < 0) {
-    return absl::InvalidArgumentError(absl::StrCat("version ", version, " is negative"));
-  }
-  LoadedModel out;
-  out.name = name;
-  int64_t wanted = version;
-  if (wanted == 0) {
-    auto versions = repo_->ListVersions(name);
-    if (!versions.ok()) return versions.status();
-    if (versions->empty()) {
-      return absl::NotFoundError(absl::StrCat("model '", name, "' has no versions"));
-    }
-    wanted = versions->back();
-  }
-  {
-    std::lock_guard<std::mutex> lock(cache_mu_);
-    auto it = cache_.find({name, wanted});
-    if (it != cache_.end()) {
-      out.version = wanted;
-      out.model = it->second;
-      return out;
-    }
-  }
-  auto loaded = repo_->Load(name, wanted);
-  if (!loaded.ok() && version == 0 &&
-      loaded.status().code() == absl::StatusCode::kDataLoss) {
-    // The newest version is corrupt: serve the newest good one, say so.
-    logger_->warn("event=model_version_refused model={} version={} message=\"{}\"",
-                  name, wanted, std::string(loaded.status().message()));
-    out.warnings.push_back(std::string(loaded.status().message()));
-    loaded = repo_->Load(name, 0, &out.warnings);
-  }
-  if (!loaded.ok()) return loaded.status();
-  auto model = style::ModelFromVersion(*loaded);
-  if (!model.ok()) return model.status();
-  auto shared = std::make_shared<const style::StyleModel>(std::move(*model));
-  out.version = loaded->version;
-  out.model = shared;
-  std::lock_guard<std::mutex> lock(cache_mu_);
-  if (cache_.emplace(std::make_pair(name, out.version), shared).second) {
-    cache_order_.emplace_back(name, out.version);
-    while (cache_order_.size() > std::max<size_t>(1, options_.model_cache_size)) {
-      cache_.erase(cache_order_.front());
-      cache_order_.erase(cache_order_.begin());
-    }
-  }
-  return out;
+  return models_->Get(name, version);
 }
 
 }  // namespace toonstyle::service

@@ -22,6 +22,7 @@
 #include "core/store/dataset_store.h"
 #include "core/store/model_repository.h"
 #include "core/style/style_model.h"
+#include "services/model/model_cache.h"
 #include "services/model/training_jobs.h"
 
 namespace spdlog {
@@ -35,13 +36,6 @@ struct ModelCoreOptions {
   int training_workers = 1;   // jobs trained at once
   int training_threads = 2;   // threads per job (NnsfOptions::num_threads)
   size_t model_cache_size = 8;  // loaded model versions kept in memory
-};
-
-struct LoadedModel {
-  std::string name;
-  int64_t version = 0;
-  std::shared_ptr<const style::StyleModel> model;
-  std::vector<std::string> warnings;  // e.g. a newer corrupt version skipped
 };
 
 class ModelCore {
@@ -61,8 +55,10 @@ class ModelCore {
   // Validates and queues a training job.
   absl::StatusOr<JobSnapshot> StartTraining(const JobSpec& spec);
 
-  // version 0 = newest good version.
+  // version 0 = newest good version (model_cache.h: a refused version is
+  // remembered until its files change).
   absl::StatusOr<LoadedModel> GetModel(const std::string& name, int64_t version);
+  const ModelCache& models() const { return *models_; }
 
   void Shutdown();
 
@@ -74,10 +70,8 @@ class ModelCore {
   std::shared_ptr<spdlog::logger> logger_;
   std::unique_ptr<store::DatasetStore> datasets_;
   std::unique_ptr<store::ModelRepository> repo_;
+  std::unique_ptr<ModelCache> models_;
   std::unique_ptr<TrainingJobs> jobs_;
-  std::mutex cache_mu_;
-  std::map<std::pair<std::string, int64_t>, std::shared_ptr<const style::StyleModel>> cache_;
-  std::vector<std::pair<std::string, int64_t>> cache_order_;
 };
 
 }  // namespace toonstyle::service

@@ -259,8 +259,14 @@ grpc::Status ModelServiceImpl::ListModels(grpc::ServerContext*, const v1::ListMo
     if (!versions.ok()) continue;
     for (int64_t v : *versions) {
       auto meta = core_->repository().ReadMeta(name, v);
-      if (!meta.ok()) continue;  // unreadable versions are not listed
-      FillVersion(v, *meta, info->add_versions());
+      v1::ModelVersion* out = info->add_versions();
+      if (!meta.ok()) {  // listed, but refused: the reason is all there is
+        out->set_version(v);
+        out->set_refused(std::string(meta.status().message()));
+        continue;
+      }
+      FillVersion(v, *meta, out);
+      if (auto refusal = core_->models().Refusal(name, v)) out->set_refused(*refusal);
     }
   }
   return grpc::Status::OK;

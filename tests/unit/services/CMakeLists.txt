@@ -15,7 +15,8 @@ toonstyle_add_test(toonstyle_services_test
     toonstyle_client_args
     toonstyle::sample)
 
-# The model service's job queue on a real SQLite job store.
-toonstyle_add_test(toonstyle_training_jobs_test
-  SOURCES training_jobs_test.cc
-  DEPS toonstyle_model_lib toonstyle::store)
+# The model service library: the job queue on a real SQLite job store, the
+# cache of loaded and refused model versions.
+toonstyle_add_test(toonstyle_model_service_test
+  SOURCES training_jobs_test.cc model_cache_test.cc
+  DEPS toonstyle_model_lib toonstyle::store toonstyle::sample)
