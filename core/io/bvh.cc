@@ -89,6 +89,7 @@ class Parser {
                                             : Cat("unknown token '",
                                                            tok, "'"));
     }
+    skeleton_ = &clip.skeleton;
     if (absl::Status s = ParseMotion(clip.skeleton.num_channels, &clip.motion);
         !s.ok()) {
       return s;
@@ -111,6 +112,10 @@ class Parser {
         return Error(lex_.line(), what, ": non-numeric value '", tok, "'");
       }
       if (!finite) return Error(lex_.line(), what, ": non-finite value");
+      if (std::abs((*v)[i]) > kMaxBvhValue) {
+        return Error(lex_.line(), what, ": value '", tok, "' is out of range (|v| <= ",
+                     kMaxBvhValue, ")");
+      }
     }
     return absl::OkStatus();
   }
@@ -297,6 +302,10 @@ class Parser {
           return Error(line, "frame ", frame, ": more than ", channels,
                        " values");
         }
+        if (std::abs(v) > kMaxBvhValue) {
+          return Error(line, "frame ", frame, ": value '", tok, "' in column ", count,
+                       ChannelLabel(count), " is out of range (|v| <= ", kMaxBvhValue, ")");
+        }
         motion->values(frame, count++) = v;
         p = q;
       }
@@ -320,9 +329,25 @@ class Parser {
     return absl::OkStatus();
   }
 
+  // " (joint 'Hips' Xrotation)" for a motion column, from the hierarchy.
+  std::string ChannelLabel(int column) const {
+    static constexpr const char* kNames[] = {"Xposition", "Yposition", "Zposition",
+                                             "Xrotation", "Yrotation", "Zrotation"};
+    if (skeleton_ == nullptr) return "";
+    for (int j = 0; j < skeleton_->num_joints(); ++j) {
+      const int k = column - skeleton_->first_channel[j];
+      if (k >= 0 && k < static_cast<int>(skeleton_->channels[j].size())) {
+        return Cat(" (joint '", skeleton_->names[j], "' ",
+                   kNames[static_cast<int>(skeleton_->channels[j][k])], ")");
+      }
+    }
+    return "";
+  }
+
   std::string_view text_;
   std::string_view file_;
   Lexer lex_;
+  const BvhSkeleton* skeleton_ = nullptr;  // set once the hierarchy is read
 };
 
 Eigen::Matrix3d AxisRotation(int axis, double degrees) {

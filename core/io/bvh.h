@@ -37,6 +37,10 @@ enum class BvhChannel : int {
 inline constexpr int kMaxBvhJoints = 1000;         // joints incl. end sites
 inline constexpr int kMaxBvhFrames = 10'000'000;   // declared "Frames:"
 inline constexpr long long kMaxBvhValues = 500'000'000;  // frames x channels
+// Largest |number| of an OFFSET or a motion channel (cm, mm or degrees):
+// beyond it the value is corrupt, and forward kinematics would overflow
+// (1e308 + 1e308 is inf, inf - inf NaN).
+inline constexpr double kMaxBvhValue = 1e7;
 
 struct BvhSkeleton {
   // One entry per joint incl. end sites, in file order: parents precede

@@ -439,6 +439,13 @@ Eigen::Vector2d ProjectOrtho(const OrthoCamera& camera,
 absl::StatusOr<BvhImport> ImportBvh(const BvhClip& clip,
                                     const BvhImportOptions& options) {
   BvhImport result;
+  for (const auto& [field, deg] : {std::pair{"camera.azimuth_deg", options.camera.azimuth_deg},
+                                   std::pair{"camera.elevation_deg", options.camera.elevation_deg}}) {
+    if (!std::isfinite(deg) || std::abs(deg) > 360.0) {
+      return absl::InvalidArgumentError(
+          Cat(field, ": ", deg, " is not a finite angle in [-360, 360] degrees"));
+    }
+  }
   absl::StatusOr<std::vector<KeyPointSource>> sources =
       MapBvhJoints(clip, options.joint_map, &result.warnings);
   if (!sources.ok()) return sources.status();
@@ -486,7 +493,15 @@ absl::StatusOr<BvhImport> ImportBvh(const BvhClip& clip,
     const Eigen::Matrix3Xd pose = ForwardKinematics(clip, f);
     for (int k = 0; k < kNumJoints; ++k) {
       const Eigen::Vector3d p = ToYUp(At(pose, (*sources)[k]), z_up);
-      seq.set(f, k, ProjectOrtho(options.camera, extra_azimuth, p));
+      const Eigen::Vector2d xy = ProjectOrtho(options.camera, extra_azimuth, p);
+      if (!xy.allFinite()) {
+        // A present point is finite (ValidateSequence): say where it broke.
+        return absl::InvalidArgumentError(
+            Cat(clip.name, ": frame ", f, ": key point ", kJointNames[k], " (",
+                (*sources)[k].description, ") is not finite after forward kinematics and ",
+                "projection; a channel value or the camera angle is out of range"));
+      }
+      seq.set(f, k, xy);
       result.depth(f, k) = DepthOrtho(options.camera, extra_azimuth, p);
     }
   }

@@ -80,6 +80,9 @@ absl::StatusOr<std::vector<KeyPointSource>> MapBvhJoints(
     std::vector<std::string>* warnings);
 
 // Projects every frame and maps it to the 17 key points (confidence 1).
+// InvalidArgument for a camera angle that is not finite or beyond +-360
+// degrees, and for a projected key point that is not finite (naming the
+// frame and key point).
 absl::StatusOr<BvhImport> ImportBvh(const BvhClip& clip,
                                     const BvhImportOptions& options);
 
