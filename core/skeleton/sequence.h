@@ -61,6 +61,12 @@ absl::Status ParseCoordinateSpace(std::string_view name, CoordinateSpace* out);
 inline constexpr int kMaxSequenceFrames = 10'000'000;
 inline constexpr double kMaxFps = 1000.0;
 inline constexpr int kMaxImageSide = 1'000'000;
+// Largest |coordinate| of a present key point the services accept at their
+// API edge (pixels, cm, mm or template units): 1e7 cm is 100 km, so a larger
+// value is corrupt input (1e300 squared is inf; distances and Eq. 4 would
+// turn it into NaN later). ValidateSequence itself takes any finite value,
+// so that files round-trip exactly.
+inline constexpr double kMaxCoordinate = 1e7;
 
 // Checks the invariants every consumer relies on: points #frames by 34 and
 // confidence #frames by 17; 0 < fps <= kMaxFps, finite; #frames <=

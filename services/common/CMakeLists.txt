@@ -3,6 +3,7 @@
 # toonstyle_add_library.
 add_library(toonstyle_service_common
   convert.cc
+  limits.cc
   server.cc
   server_options.cc
   status.cc)
@@ -10,7 +11,7 @@ add_library(toonstyle::service_common ALIAS toonstyle_service_common)
 target_include_directories(toonstyle_service_common PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(toonstyle_service_common
-  PUBLIC toonstyle::proto toonstyle::skeleton gRPC::grpc++
+  PUBLIC toonstyle::proto toonstyle::skeleton toonstyle::store gRPC::grpc++
          gRPC::grpc++_reflection absl::status absl::statusor absl::strings
          absl::str_format spdlog::spdlog Eigen3::Eigen Threads::Threads
   PRIVATE toonstyle::warnings toonstyle::sanitizers)

@@ -93,8 +93,18 @@ absl::Status ValidateProtoSequence(const v1::SkeletonSequence& in,
     return Bad(absl::StrCat(field, ".space"),
                absl::StrCat("unknown coordinate space ", in.space()));
   }
-  if (in.image_width() < 0 || in.image_height() < 0) {
-    return Bad(field, "image_width/image_height must be >= 0");
+  if (in.image_width() < 0 || in.image_height() < 0 ||
+      in.image_width() > kMaxImageSide || in.image_height() > kMaxImageSide) {
+    return Bad(field, absl::StrFormat("image_width/image_height must be in [0, %d], got %d x %d",
+                                      kMaxImageSide, in.image_width(), in.image_height()));
+  }
+  if (n > kMaxSequenceFrames) {
+    return Bad(absl::StrCat(field, ".num_frames"),
+               absl::StrFormat("%d is more than %d", n, kMaxSequenceFrames));
+  }
+  if (in.fps() > kMaxFps) {
+    return Bad(absl::StrCat(field, ".fps"),
+               absl::StrFormat("%g is more than %g", in.fps(), kMaxFps));
   }
   for (int64_t f = 0; f < n; ++f) {
     for (int j = 0; j < kNumJoints; ++j) {
@@ -110,6 +120,12 @@ absl::Status ValidateProtoSequence(const v1::SkeletonSequence& in,
         return Bad(absl::StrCat(field, ".points"),
                    absl::StrFormat("frame %d joint %s is infinite", f,
                                    JointLabel(j)));
+      }
+      if (std::abs(x) > kMaxCoordinate || std::abs(y) > kMaxCoordinate) {
+        return Bad(absl::StrCat(field, ".points"),
+                   absl::StrFormat("frame %d joint %s is out of range (x %g, y %g; "
+                                   "|x|, |y| <= %g)",
+                                   f, JointLabel(j), x, y, kMaxCoordinate));
       }
       if (in.confidence_size() != 0) {
         const double c = in.confidence(f * kNumJoints + j);

@@ -3,8 +3,9 @@
 // FromProto validates everything a client can get wrong and names the field:
 // `points` must hold num_frames * 34 values (#frames by 34, row-major),
 // `confidence` is empty or num_frames * 17 values in [0, 1], a key point is
-// missing only as a NaN pair (x and y both NaN), no value is infinite, fps is
-// >= 0 (0 means 30). Errors are InvalidArgument with the field path given by
+// missing only as a NaN pair (x and y both NaN), no value is infinite or
+// beyond kMaxCoordinate, fps is in [0, kMaxFps] (0 means 30), the image size
+// in [0, kMaxImageSide]. Errors are InvalidArgument with the field path given by
 // the caller, e.g. "panels[2].points: frame 4 joint l_wrist (13) has x NaN
 // but y 12.5".
 //
