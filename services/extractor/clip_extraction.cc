@@ -33,7 +33,7 @@ absl::Status ClipExtraction::CountBytes(size_t n, const char* what) {
   bytes_received_ += static_cast<int64_t>(n);
   if (bytes_received_ > limits_.max_upload_bytes) {
     return absl::ResourceExhaustedError(absl::StrFormat(
-        "%s: the upload exceeds %d bytes", what, limits_.max_upload_bytes));
+        "%s: the upload exceeds %d bytes (--max_upload_mb)", what, limits_.max_upload_bytes));
   }
   return absl::OkStatus();
 }
@@ -77,7 +77,7 @@ absl::Status ClipExtraction::AcceptFrame(const std::string& bytes) {
   if (auto st = CountBytes(bytes.size(), "frame"); !st.ok()) return st;
   if (index >= limits_.max_frames) {
     return absl::ResourceExhaustedError(
-        absl::StrFormat("clip has more than %d frames", limits_.max_frames));
+        absl::StrFormat("clip has more than %d frames (--max_frames)", limits_.max_frames));
   }
   cv::Mat image;
   if (!bytes.empty()) {
@@ -91,7 +91,7 @@ absl::Status ClipExtraction::AcceptFrame(const std::string& bytes) {
   if (width_ == 0 && height_ == 0) {
     if (image.cols > limits_.max_side || image.rows > limits_.max_side) {
       return absl::ResourceExhaustedError(absl::StrFormat(
-          "frame %d is %d x %d; at most %d pixels a side are accepted", index, image.cols,
+          "frame %d is %d x %d; at most %d pixels a side are accepted (--max_side)", index, image.cols,
           image.rows, limits_.max_side));
     }
     width_ = image.cols;

@@ -12,7 +12,7 @@ namespace toonstyle::service {
 grpc::Status ExtractorService::ImportMotion(
     grpc::ServerContext* /*context*/, const v1::ImportMotionRequest* request,
     v1::ImportMotionResponse* response) {
-  auto result = service::ImportMotion(*request);
+  auto result = service::ImportMotion(*request, import_limits_);
   if (!result.ok()) {
     logger_->debug("event=import_failed file=\"{}\" message=\"{}\"",
                    request->file_name(), std::string(result.status().message()));

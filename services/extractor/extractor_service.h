@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "services/extractor/clip_extraction.h"
+#include "services/extractor/motion_import.h"
 #include "toonstyle/v1/extractor.grpc.pb.h"
 
 namespace spdlog {
@@ -18,8 +19,9 @@ namespace toonstyle::service {
 
 class ExtractorService final : public v1::Extractor::Service {
  public:
-  ExtractorService(ClipLimits limits, std::shared_ptr<spdlog::logger> logger)
-      : limits_(limits), logger_(std::move(logger)) {}
+  ExtractorService(ClipLimits limits, std::shared_ptr<spdlog::logger> logger,
+                   ImportLimits import_limits = {})
+      : limits_(limits), import_limits_(import_limits), logger_(std::move(logger)) {}
 
   grpc::Status ImportMotion(grpc::ServerContext* context,
                             const v1::ImportMotionRequest* request,
@@ -32,6 +34,7 @@ class ExtractorService final : public v1::Extractor::Service {
 
  private:
   const ClipLimits limits_;
+  const ImportLimits import_limits_;
   std::shared_ptr<spdlog::logger> logger_;
 };
 

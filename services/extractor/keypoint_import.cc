@@ -20,6 +20,14 @@ absl::StatusOr<SkeletonSequence> ImportKeypointFormats(
     std::vector<std::string>* warnings) {
   const std::string& text = request.content();
   const std::string name = request.file_name();
+  if (!(request.min_confidence() >= 0.0 && request.min_confidence() <= 1.0)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "min_confidence: must be in [0, 1], got ", request.min_confidence()));
+  }
+  if (!(request.fps() >= 0.0 && request.fps() <= kMaxFps)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "fps: must be in [0, ", kMaxFps, "] (0 = 30), got ", request.fps()));
+  }
   switch (format) {
     case v1::MOTION_FORMAT_COCO: {
       io::CocoImportOptions opts;
@@ -32,7 +40,8 @@ absl::StatusOr<SkeletonSequence> ImportKeypointFormats(
     }
     case v1::MOTION_FORMAT_OPENPOSE: {
       if (request.person_index() < 0) {
-        return absl::InvalidArgumentError("person_index must be >= 0");
+        return absl::InvalidArgumentError(
+            absl::StrCat("person_index: must be >= 0, got ", request.person_index()));
       }
       io::OpenPoseImportOptions opts;
       opts.person_index = request.person_index();

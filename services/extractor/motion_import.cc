@@ -10,6 +10,7 @@
 #include "core/io/bvh_import.h"
 #include "core/skeleton/sequence_io.h"
 #include "services/common/convert.h"
+#include "services/common/limits.h"
 #include "services/extractor/keypoint_import.h"
 
 namespace toonstyle::service {
@@ -32,11 +33,24 @@ absl::Status AsInputError(const absl::Status& st, absl::string_view file) {
 }
 
 absl::StatusOr<SkeletonSequence> ImportBvhBytes(
-    const v1::ImportMotionRequest& req, std::vector<std::string>* warnings, Eigen::MatrixXd* depth) {
+    const v1::ImportMotionRequest& req, const ImportLimits& limits,
+    std::vector<std::string>* warnings, Eigen::MatrixXd* depth) {
   const std::string name = req.file_name().empty() ? "motion.bvh"
                                                    : req.file_name();
   auto clip = io::ParseBvh(req.content(), name);
   if (!clip.ok()) return clip.status();
+  // Before forward kinematics, the work that grows with frames x joints.
+  if (clip->motion.num_frames() == 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(name, ": Frames: 0, the BVH has no motion to import"));
+  }
+  for (absl::Status st : {CheckLimit(absl::StrCat("content: ", name), clip->motion.num_frames(),
+                                     limits.max_frames, "max_frames", "frames"),
+                          CheckLimit(absl::StrCat("content: ", name),
+                                     clip->skeleton.num_joints(), limits.max_bvh_joints,
+                                     "max_bvh_joints", "BVH joints")}) {
+    if (!st.ok()) return st;
+  }
   io::BvhImportOptions opts;
   opts.camera.azimuth_deg = req.camera().azimuth_deg();
   opts.camera.elevation_deg = req.camera().elevation_deg();
@@ -87,7 +101,12 @@ absl::StatusOr<v1::MotionFormat> InferMotionFormat(absl::string_view file_name,
 }
 
 absl::StatusOr<v1::ImportMotionResponse> ImportMotion(
-    const v1::ImportMotionRequest& request) {
+    const v1::ImportMotionRequest& request, const ImportLimits& limits) {
+  if (absl::Status st = CheckLimit("content", static_cast<int64_t>(request.content().size()),
+                                   limits.max_bytes, "max_import_mb", "bytes");
+      !st.ok()) {
+    return st;
+  }
   v1::MotionFormat format = request.format();
   if (format == v1::MOTION_FORMAT_UNSPECIFIED) {
     auto inferred = InferMotionFormat(request.file_name(), request.content());
@@ -104,7 +123,7 @@ absl::StatusOr<v1::ImportMotionResponse> ImportMotion(
       absl::InvalidArgumentError(absl::StrCat("format: unknown value ", format));
   switch (format) {
     case v1::MOTION_FORMAT_BVH:
-      seq = ImportBvhBytes(request, &warnings, &depth);
+      seq = ImportBvhBytes(request, limits, &warnings, &depth);
       break;
     case v1::MOTION_FORMAT_SEQUENCE_JSON:
       seq = ReadSequenceJson(request.content());
@@ -120,7 +139,19 @@ absl::StatusOr<v1::ImportMotionResponse> ImportMotion(
     default:
       break;
   }
-  if (!seq.ok()) return AsInputError(seq.status(), request.file_name());
+  if (!seq.ok()) {
+    if (seq.status().code() == absl::StatusCode::kResourceExhausted) return seq.status();
+    return AsInputError(seq.status(), request.file_name());
+  }
+  if (seq->num_frames() == 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("content: '", request.file_name(), "' has no frames"));
+  }
+  if (absl::Status st = CheckLimit("content", seq->num_frames(), limits.max_frames,
+                                   "max_frames", "frames");
+      !st.ok()) {
+    return st;
+  }
   if (!request.character().empty()) seq->character = request.character();
   if (!request.motion_class().empty()) {
     seq->motion_class = request.motion_class();
@@ -130,6 +161,11 @@ absl::StatusOr<v1::ImportMotionResponse> ImportMotion(
   }
   v1::ImportMotionResponse response;
   ToProto(*seq, response.mutable_sequence());
+  // The request edge's rules too (coordinates within kMaxCoordinate), so an
+  // import never hands a client what AddSequences would refuse.
+  if (auto st = ValidateProtoSequence(response.sequence(), "content"); !st.ok()) {
+    return AsInputError(st, request.file_name());
+  }
   if (depth.rows() == seq->num_frames() && depth.cols() == kNumJoints && depth.allFinite()) {
     for (int f = 0; f < depth.rows(); ++f)
       for (int j = 0; j < kNumJoints; ++j) response.mutable_sequence()->add_depth(depth(f, j));
