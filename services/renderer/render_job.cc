@@ -13,6 +13,7 @@
 #include "absl/strings/str_format.h"
 #include "core/raster/video.h"
 #include "services/common/convert.h"
+#include "services/common/limits.h"
 #include "core/deform/character.h"
 #include "core/deform/deformer.h"
 #include "core/deform/depth_order.h"
@@ -88,11 +89,17 @@ absl::StatusOr<raster::SkeletonRenderOptions> RenderOptionsFromRequest(
   raster::SkeletonRenderOptions o;
   o.width = style.width() == 0 ? 640 : style.width();
   o.height = style.height() == 0 ? 640 : style.height();
-  if (o.width < 16 || o.height < 16 || o.width > limits.max_side ||
-      o.height > limits.max_side) {
+  if (o.width < 16 || o.height < 16 || o.width > kMaxRenderSide ||
+      o.height > kMaxRenderSide) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "style.width/height must be in [16, %d], got %d x %d",
-        limits.max_side, o.width, o.height));
+        kMaxRenderSide, o.width, o.height));
+  }
+  if (o.width > limits.max_side || o.height > limits.max_side) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "style.width/height: %d x %d is over this server's limit of %d pixels a side "
+        "(--max_side)",
+        o.width, o.height, limits.max_side));
   }
   o.stroke_width = style.stroke_width();
   o.joint_radius = style.joint_radius();
@@ -126,6 +133,52 @@ absl::StatusOr<raster::SkeletonRenderOptions> RenderOptionsFromRequest(
 }
 
 namespace {
+
+// The work a request asks for, from its numbers alone (before any sequence
+// is converted or character built): a render that cannot finish is refused
+// at once, naming the limit.
+absl::Status CheckRenderBudget(const v1::RenderRequest& request,
+                               const raster::SkeletonRenderOptions& options,
+                               const RenderLimits& limits) {
+  const int num_panels = 1 + request.panels_size();
+  long long longest = 0, total = 0;
+  for (int i = 0; i < num_panels; ++i) {
+    const long long n =
+        std::max(0, (i == 0 ? request.sequence() : request.panels(i - 1)).num_frames());
+    longest = std::max(longest, n);
+    total += n;
+  }
+  // Held frames are drawn too, so the work is longest * panels.
+  const long long panel_frames = std::max(longest * num_panels, total);
+  if (panel_frames > limits.max_panel_frames) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "sequence.num_frames: %d frames x %d panels = %d panel frames is over this "
+        "server's limit of %d (--max_panel_frames)",
+        longest, num_panels, panel_frames, limits.max_panel_frames));
+  }
+  const long long width = static_cast<long long>(options.width) * num_panels;
+  const long long height = options.height;
+  if (width > limits.max_frame_side || height > limits.max_frame_side) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "style.width: %d panels x %d px = a %d x %d frame, over this server's limit of %d "
+        "pixels a side (--max_frame_side)",
+        num_panels, options.width, width, height, limits.max_frame_side));
+  }
+  if (width * height > limits.max_frame_pixels) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "style.width/height: a %d x %d frame (%d panels) has %d pixels, over this server's "
+        "limit of %d (--max_frame_mpixels)",
+        width, height, num_panels, width * height, limits.max_frame_pixels));
+  }
+  const double pixels = static_cast<double>(longest) * static_cast<double>(width * height);
+  if (pixels > static_cast<double>(limits.max_pixels)) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "sequence.num_frames: %d frames of %d x %d pixels = %.3g pixels to draw, over this "
+        "server's limit of %.3g (--max_gpixels)",
+        longest, width, height, pixels, static_cast<double>(limits.max_pixels)));
+  }
+  return absl::OkStatus();
+}
 
 // Per panel, the drawn character's depth order per frame: the panel's
 // sequence depth (SkeletonSequence.depth) and the request's ranges (frame
@@ -224,12 +277,13 @@ absl::Status RunRender(const v1::RenderRequest& request,
   }
   const int num_panels = 1 + request.panels_size();
   if (num_panels > limits.max_panels) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "panels: %d panels requested, at most %d", num_panels,
-        limits.max_panels));
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "panels: %d panels requested, over this server's limit of %d (--max_panels)",
+        num_panels, limits.max_panels));
   }
   auto options = RenderOptionsFromRequest(request, limits);
   if (!options.ok()) return options.status();
+  if (absl::Status st = CheckRenderBudget(request, *options, limits); !st.ok()) return st;
   if (!(request.style().scale() >= 0 && request.style().scale() <= 100)) {
     return absl::InvalidArgumentError(
         absl::StrCat("style.scale: output pixels per drawing pixel must be in [0, 100] (0 = fit), got ",
@@ -245,12 +299,10 @@ absl::Status RunRender(const v1::RenderRequest& request,
   }
 
   std::vector<SkeletonSequence> sequences;
-  long long total_panel_frames = 0;
   for (int i = 0; i < num_panels; ++i) {
     const auto& proto = i == 0 ? request.sequence() : request.panels(i - 1);
     const std::string field =
         i == 0 ? std::string("sequence") : absl::StrCat("panels[", i - 1, "]");
-    total_panel_frames += std::max(0, proto.num_frames());
     auto seq = FromProto(proto, field);
     if (!seq.ok()) return seq.status();
     sequences.push_back(std::move(*seq));
@@ -261,6 +313,10 @@ absl::Status RunRender(const v1::RenderRequest& request,
   if (!request.character_name().empty() && request.has_character()) {
     return absl::InvalidArgumentError(
         "character and character_name are both set: send the character or its stored name");
+  }
+  if (!request.character_name().empty()) {
+    absl::Status st = CheckName("character_name", "character name", request.character_name());
+    if (!st.ok()) return st;
   }
   if (!request.character_name().empty() && !resolve_character) {
     return absl::FailedPreconditionError("character_name: this renderer has no character store");
@@ -295,13 +351,9 @@ absl::Status RunRender(const v1::RenderRequest& request,
     composer = raster::PanelComposer::Skeletons(sequences, *options, titles, labels);
   }
   if (!composer.ok()) return composer.status();
-  // Held frames are drawn too, so the work is longest * panels.
-  const long long work =
-      static_cast<long long>(composer->num_frames()) * num_panels;
-  if (work > limits.max_panel_frames || total_panel_frames > limits.max_panel_frames) {
-    return absl::ResourceExhaustedError(absl::StrFormat(
-        "%d frames x %d panels = %d panel frames exceeds the limit of %d",
-        composer->num_frames(), num_panels, work, limits.max_panel_frames));
+  if (!(request.fps() >= 0)) {  // NaN too: 0 means the sequence's rate
+    return absl::InvalidArgumentError(
+        absl::StrCat("fps: must be >= 0 (0 = the sequence's), got ", request.fps()));
   }
   const double fps = request.fps() > 0 ? request.fps() : sequences[0].fps;
   if (auto st = raster::ValidateFps(fps); !st.ok()) {

@@ -12,9 +12,13 @@
 // deform/depth_order.h, from each sequence's depth (SkeletonSequence.depth)
 // and the request's depth_order ranges.
 //
-// Limits guard the server: width/height in [16, 4096], at most `max_panels`
-// panels, and frames * panels (the pixels drawn) at most `max_panel_frames`
-// -> InvalidArgument for bad sizes, ResourceExhausted for too much work.
+// Limits guard the server and are checked from the request's numbers before
+// any sequence is converted or character built: width/height outside
+// [16, kMaxRenderSide] is InvalidArgument; over `max_side`, more than
+// `max_panels` panels, frames * panels over `max_panel_frames`, a composed
+// frame (panels side by side) wider or taller than `max_frame_side` or of
+// more than `max_frame_pixels`, and frames * composed pixels over
+// `max_pixels` are ResourceExhausted naming the limit's flag.
 //
 // Thread-safety: RunRender shares no state; calls may run concurrently.
 #pragma once
@@ -32,13 +36,25 @@
 
 namespace toonstyle::service {
 
+// The encoders' largest side (core/raster/av_encoder.h): the hard range.
+inline constexpr int kMaxRenderSide = 16384;
+
 struct RenderLimits {
-  // Largest panel width or height, pixels.
+  // Largest panel width or height, pixels (--max_side).
   int max_side = 4096;
-  // Most panels in one request (sequence + panels).
+  // Most panels in one request (sequence + panels) (--max_panels).
   int max_panels = 8;
-  // Most frames * panels one request may draw.
+  // Most frames * panels one request may draw (--max_panel_frames).
   long long max_panel_frames = 100'000;
+  // Largest composed frame side, panels side by side (--max_frame_side).
+  int max_frame_side = kMaxRenderSide;
+  // Most pixels of one composed frame (--max_frame_mpixels, units of 2^20;
+  // 16 = 4096 x 4096: with the frames drawn ahead of the encoder ~0.5 GB).
+  long long max_frame_pixels = 4096LL * 4096;
+  // Most pixels drawn by one request, frames x composed frame pixels
+  // (--max_gpixels, units of 10^9; 40 = 97,000 frames at the default
+  // 640 x 640, 19,000 at 1920 x 1080).
+  long long max_pixels = 40'000'000'000LL;
   // Largest piece of an MP4 in one message, bytes (<= 1 MiB).
   int chunk_bytes = 1 << 20;
   // A progress message every this many frames while encoding an MP4.

@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "services/common/deadline.h"
+#include "services/common/limits.h"
 #include "services/common/status.h"
 
 namespace toonstyle::service {
@@ -60,6 +61,10 @@ grpc::Status RendererService::Done(const char* event, const std::string& name,
 grpc::Status RendererService::PutCharacter(grpc::ServerContext*,
                                            const v1::PutCharacterRequest* request,
                                            v1::CharacterInfo* response) {
+  if (absl::Status st = CheckName("character.name", "character name", request->character().name());
+      !st.ok()) {
+    return Done("character_put", "", st);
+  }
   if (characters_ == nullptr) return ToGrpcStatus(NoStore());
   absl::StatusOr<v1::CharacterInfo> info =
       characters_->Put(request->character(), request->replace());
@@ -70,6 +75,9 @@ grpc::Status RendererService::PutCharacter(grpc::ServerContext*,
 grpc::Status RendererService::GetCharacter(grpc::ServerContext*,
                                            const v1::GetCharacterRequest* request,
                                            v1::Character* response) {
+  if (absl::Status st = CheckName("name", "character name", request->name()); !st.ok()) {
+    return Done("character_get", "", st);
+  }
   if (characters_ == nullptr) return ToGrpcStatus(NoStore());
   absl::StatusOr<v1::Character> c = characters_->Get(request->name());
   if (!c.ok()) return Done("character_get", request->name(), c.status());
@@ -90,6 +98,9 @@ grpc::Status RendererService::ListCharacters(grpc::ServerContext*,
 grpc::Status RendererService::DeleteCharacter(grpc::ServerContext*,
                                               const v1::DeleteCharacterRequest* request,
                                               v1::DeleteCharacterResponse*) {
+  if (absl::Status st = CheckName("name", "character name", request->name()); !st.ok()) {
+    return Done("character_deleted", "", st);
+  }
   if (characters_ == nullptr) return ToGrpcStatus(NoStore());
   return Done("character_deleted", request->name(), characters_->Delete(request->name()));
 }
