@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "core/skeleton/sequence.h"
+#include "services/common/limits.h"
 #include "services/common/server.h"
 #include "services/common/server_options.h"
 #include "services/model/model_core.h"
@@ -22,7 +24,13 @@ std::string Usage() {
          "  --data_dir=DIR         datasets.sqlite3 and models/ live here\n"
          "                         (env TOONSTYLE_DATA_DIR; default ./toonstyle-data)\n"
          "  --training_workers=N   training jobs run at once (default 1)\n"
-         "  --training_threads=N   threads per training job (default 2)\n";
+         "  --training_threads=N   threads per training job (default 2)\n"
+         "Per-request limits (over one: RESOURCE_EXHAUSTED naming the flag):\n"
+         "  --max_rank=N           NNSF rank of a training request (default 256)\n"
+         "  --max_iter=N           max_iter / pooled_iter per stage (default 20000)\n"
+         "  --max_encode_iter=N    encode_iter of training, Translate, Encode (default 10000)\n"
+         "  --max_frames=N         frames of one sequence (default 100000)\n"
+         "  --max_sequences=N      sequences in one AddSequences (default 10000)\n";
 }
 
 bool ParsePositive(const std::string& s, int* out) {
@@ -57,6 +65,18 @@ int main(int argc, char** argv) {
     std::cerr << "toonstyle-model: --training_threads: '" << value
               << "' is not an integer in 1..256\n";
     return 2;
+  }
+  ModelLimits& limits = core_options.limits;
+  for (absl::Status st :
+       {TakeLimitFlag(args, "max_rank", 1, 1 << 20, &limits.max_rank),
+        TakeLimitFlag(args, "max_iter", 1, 1 << 30, &limits.max_iter),
+        TakeLimitFlag(args, "max_encode_iter", 1, 1 << 30, &limits.max_encode_iter),
+        TakeLimitFlag(args, "max_frames", 1, toonstyle::kMaxSequenceFrames, &limits.max_frames),
+        TakeLimitFlag(args, "max_sequences", 1, 1 << 30, &limits.max_sequences)}) {
+    if (!st.ok()) {
+      std::cerr << "toonstyle-model: " << st.message() << "\n\n" << Usage();
+      return 2;
+    }
   }
   auto parsed = ParseServerFlags("model", kDefaultPort, args);
   if (!parsed.ok()) {

@@ -7,6 +7,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "core/skeleton/sequence.h"
+#include "services/common/limits.h"
 
 namespace toonstyle::service {
 
@@ -60,6 +61,7 @@ void ModelCore::Shutdown() { jobs_->Shutdown(); }
 absl::StatusOr<std::vector<int64_t>> ModelCore::AddSequences(
     const std::string& dataset, const std::vector<SkeletonSequence>& seqs,
     bool create_if_missing) {
+  if (absl::Status st = CheckName("dataset", "dataset name", dataset); !st.ok()) return st;
   if (seqs.empty()) return absl::InvalidArgumentError("sequences: none given");
   for (size_t i = 0; i < seqs.size(); ++i) {
     const SkeletonSequence& s = seqs[i];
@@ -91,7 +93,19 @@ absl::StatusOr<JobSnapshot> ModelCore::StartTraining(const JobSpec& spec) {
   if (!spec.options.IsValid(&error)) {
     return absl::InvalidArgumentError(absl::StrCat("options: ", error));
   }
-  if (spec.model.empty()) return absl::InvalidArgumentError("model: empty name");
+  if (absl::Status st = CheckName("model", "model name", spec.model); !st.ok()) return st;
+  if (absl::Status st = CheckName("dataset", "dataset name", spec.dataset); !st.ok()) return st;
+  const ModelLimits& lim = options_.limits;
+  for (absl::Status st :
+       {CheckLimit("options.rank", spec.options.rank, lim.max_rank, "max_rank"),
+        CheckLimit("options.max_iter", spec.options.max_iter, lim.max_iter, "max_iter",
+                   "iterations"),
+        CheckLimit("options.pooled_iter", spec.options.pooled_iter, lim.max_iter, "max_iter",
+                   "iterations"),
+        CheckLimit("options.encode_iter", spec.options.encode_iter, lim.max_encode_iter,
+                   "max_encode_iter", "iterations")}) {
+    if (!st.ok()) return st;
+  }
   // The repository validates names on write; check early for a clear error.
   auto versions = repo_->ListVersions(spec.model);
   if (!versions.ok() && versions.status().code() != absl::StatusCode::kNotFound) {
@@ -102,6 +116,15 @@ absl::StatusOr<JobSnapshot> ModelCore::StartTraining(const JobSpec& spec) {
   if (info->num_sequences == 0) {
     return absl::FailedPreconditionError(
         absl::StrCat("dataset '", spec.dataset, "' has no sequences"));
+  }
+  // Eq. 6 has one weight per class direction kept: min(classes, rank).
+  const size_t weights =
+      std::min(info->motion_classes.size(), static_cast<size_t>(spec.options.rank));
+  if (!spec.options.psi.empty() && spec.options.psi.size() != weights) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "options.psi: ", spec.options.psi.size(), " weights given, dataset '", spec.dataset,
+        "' with ", info->motion_classes.size(), " motion classes at rank ", spec.options.rank,
+        " needs min(classes, rank) = ", weights, " (or none)"));
   }
   absl::StatusOr<JobSnapshot> snap = jobs_->Submit(spec);
   if (!snap.ok()) return snap.status();

@@ -31,11 +31,27 @@ class logger;
 
 namespace toonstyle::service {
 
+// Per-request limits of the model service (services/common/limits.h): a
+// request over one is ResourceExhausted naming the flag of the same name.
+struct ModelLimits {
+  // NnsfOptions.rank (k) of a training request (--max_rank).
+  int max_rank = 256;
+  // max_iter and pooled_iter, iterations per training stage (--max_iter).
+  int max_iter = 20'000;
+  // encode_iter of a training request, Translate and Encode (--max_encode_iter).
+  int max_encode_iter = 10'000;
+  // Frames of one sequence in AddSequences, Translate and Encode (--max_frames).
+  int max_frames = 100'000;
+  // Sequences in one AddSequences request (--max_sequences).
+  int max_sequences = 10'000;
+};
+
 struct ModelCoreOptions {
   std::filesystem::path data_dir = "toonstyle-data";  // datasets + models
   int training_workers = 1;   // jobs trained at once
   int training_threads = 2;   // threads per job (NnsfOptions::num_threads)
   size_t model_cache_size = 8;  // loaded model versions kept in memory
+  ModelLimits limits;
 };
 
 class ModelCore {
@@ -46,13 +62,17 @@ class ModelCore {
   store::DatasetStore& datasets() { return *datasets_; }
   const store::ModelRepository& repository() const { return *repo_; }
   TrainingJobs& jobs() { return *jobs_; }
+  const ModelLimits& limits() const { return options_.limits; }
 
   // Adds complete, labelled sequences (error names the index).
   absl::StatusOr<std::vector<int64_t>> AddSequences(
       const std::string& dataset, const std::vector<SkeletonSequence>& seqs,
       bool create_if_missing);
 
-  // Validates and queues a training job.
+  // Validates and queues a training job: the options (IsValid), the limits
+  // (rank, iterations), the names, and psi's length against the dataset's
+  // classes (min(classes, rank) weights), so a bad job fails here and not
+  // inside the worker.
   absl::StatusOr<JobSnapshot> StartTraining(const JobSpec& spec);
 
   // version 0 = newest good version (model_cache.h: a refused version is

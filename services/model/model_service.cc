@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "services/common/convert.h"
 #include "services/common/deadline.h"
+#include "services/common/limits.h"
 #include "services/common/status.h"
 
 namespace toonstyle::service {
@@ -62,6 +63,23 @@ void FillVersion(int64_t version, const nlohmann::json& meta, v1::ModelVersion* 
   out->set_meta_json(meta.dump(2));
 }
 
+// A sequence's frame count against the server's limit, before converting it.
+absl::Status CheckFrames(absl::string_view field, const v1::SkeletonSequence& seq,
+                         const ModelLimits& limits) {
+  return CheckLimit(absl::StrCat(field, ".num_frames"), seq.num_frames(), limits.max_frames,
+                    "max_frames", "frames");
+}
+
+// encode_iter of Translate and Encode: 0 = the model's default.
+absl::Status CheckEncodeIter(int encode_iter, const ModelLimits& limits) {
+  if (encode_iter < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "encode_iter: must be >= 0 (0 = the model's default), got ", encode_iter));
+  }
+  return CheckLimit("encode_iter", encode_iter, limits.max_encode_iter, "max_encode_iter",
+                    "iterations");
+}
+
 }  // namespace
 
 absl::StatusOr<nnsf::NnsfOptions> OptionsFromProto(const v1::NnsfOptions& in) {
@@ -111,6 +129,9 @@ grpc::Status ModelServiceImpl::Fail(const char* rpc, const absl::Status& status)
 grpc::Status ModelServiceImpl::CreateDataset(grpc::ServerContext*,
                                              const v1::CreateDatasetRequest* req,
                                              v1::Dataset* resp) {
+  if (absl::Status st = CheckName("name", "dataset name", req->name()); !st.ok()) {
+    return Fail("CreateDataset", st);
+  }
   if (absl::Status st = core_->datasets().CreateDataset(req->name()); !st.ok()) {
     return Fail("CreateDataset", st);
   }
@@ -123,6 +144,19 @@ grpc::Status ModelServiceImpl::CreateDataset(grpc::ServerContext*,
 grpc::Status ModelServiceImpl::AddSequences(grpc::ServerContext*,
                                             const v1::AddSequencesRequest* req,
                                             v1::AddSequencesResponse* resp) {
+  if (absl::Status st = CheckName("dataset", "dataset name", req->dataset()); !st.ok()) {
+    return Fail("AddSequences", st);
+  }
+  if (absl::Status st = CheckLimit("sequences", req->sequences_size(),
+                                   core_->limits().max_sequences, "max_sequences", "sequences");
+      !st.ok()) {
+    return Fail("AddSequences", st);
+  }
+  for (int i = 0; i < req->sequences_size(); ++i) {
+    absl::Status st =
+        CheckFrames(absl::StrCat("sequences[", i, "]"), req->sequences(i), core_->limits());
+    if (!st.ok()) return Fail("AddSequences", st);
+  }
   std::vector<SkeletonSequence> seqs;
   seqs.reserve(req->sequences_size());
   for (int i = 0; i < req->sequences_size(); ++i) {
@@ -151,6 +185,9 @@ grpc::Status ModelServiceImpl::ListDatasets(grpc::ServerContext*,
 grpc::Status ModelServiceImpl::GetDataset(grpc::ServerContext*,
                                           const v1::GetDatasetRequest* req,
                                           v1::GetDatasetResponse* resp) {
+  if (absl::Status st = CheckName("name", "dataset name", req->name()); !st.ok()) {
+    return Fail("GetDataset", st);
+  }
   auto info = core_->datasets().GetDataset(req->name());
   if (!info.ok()) return Fail("GetDataset", info.status());
   FillDataset(*info, resp->mutable_dataset());
@@ -170,6 +207,9 @@ grpc::Status ModelServiceImpl::GetDataset(grpc::ServerContext*,
 grpc::Status ModelServiceImpl::DeleteDataset(grpc::ServerContext*,
                                              const v1::DeleteDatasetRequest* req,
                                              v1::DeleteDatasetResponse*) {
+  if (absl::Status st = CheckName("name", "dataset name", req->name()); !st.ok()) {
+    return Fail("DeleteDataset", st);
+  }
   if (absl::Status st = core_->datasets().DeleteDataset(req->name()); !st.ok()) {
     return Fail("DeleteDataset", st);
   }
@@ -181,12 +221,7 @@ grpc::Status ModelServiceImpl::StartTraining(grpc::ServerContext*,
                                              v1::StartTrainingResponse* resp) {
   auto options = OptionsFromProto(req->options());
   if (!options.ok()) return Fail("StartTraining", options.status());
-  if (req->dataset().empty()) {
-    return Fail("StartTraining", absl::InvalidArgumentError("dataset: empty name"));
-  }
-  if (req->model().empty()) {
-    return Fail("StartTraining", absl::InvalidArgumentError("model: empty name"));
-  }
+  // Names, limits and psi against the dataset: ModelCore::StartTraining.
   auto job = core_->StartTraining({req->model(), req->dataset(), *options});
   if (!job.ok()) return Fail("StartTraining", job.status());
   FillJob(*job, resp->mutable_job());
@@ -274,6 +309,9 @@ grpc::Status ModelServiceImpl::ListModels(grpc::ServerContext*, const v1::ListMo
 
 grpc::Status ModelServiceImpl::GetModel(grpc::ServerContext*, const v1::GetModelRequest* req,
                                         v1::GetModelResponse* resp) {
+  if (absl::Status st = CheckName("name", "model name", req->name()); !st.ok()) {
+    return Fail("GetModel", st);
+  }
   auto loaded = core_->GetModel(req->name(), req->version());
   if (!loaded.ok()) return Fail("GetModel", loaded.status());
   auto meta = core_->repository().ReadMeta(req->name(), loaded->version);
@@ -288,6 +326,11 @@ grpc::Status ModelServiceImpl::Translate(grpc::ServerContext*,
                                          v1::TranslateResponse* resp) {
   if (req->target_character().empty()) {
     return Fail("Translate", absl::InvalidArgumentError("target_character: empty"));
+  }
+  for (absl::Status st : {CheckName("model", "model name", req->model()),
+                          CheckEncodeIter(req->encode_iter(), core_->limits()),
+                          CheckFrames("source", req->source(), core_->limits())}) {
+    if (!st.ok()) return Fail("Translate", st);
   }
   auto source = FromProto(req->source(), "source");
   if (!source.ok()) return Fail("Translate", source.status());
@@ -306,6 +349,11 @@ grpc::Status ModelServiceImpl::Translate(grpc::ServerContext*,
 
 grpc::Status ModelServiceImpl::Encode(grpc::ServerContext*, const v1::EncodeRequest* req,
                                       v1::EncodeResponse* resp) {
+  for (absl::Status st : {CheckName("model", "model name", req->model()),
+                          CheckEncodeIter(req->encode_iter(), core_->limits()),
+                          CheckFrames("sequence", req->sequence(), core_->limits())}) {
+    if (!st.ok()) return Fail("Encode", st);
+  }
   auto seq = FromProto(req->sequence(), "sequence");
   if (!seq.ok()) return Fail("Encode", seq.status());
   auto loaded = core_->GetModel(req->model(), req->version());
