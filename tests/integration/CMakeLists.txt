@@ -12,6 +12,18 @@ target_compile_definitions(toonstyle_integration_test PRIVATE
 add_dependencies(toonstyle_integration_test
   toonstyle-extractor toonstyle-model toonstyle-renderer toonstyle)
 
+# Issue 10: a corpus of malformed requests and bad names against the real
+# services; each gets its code and a message naming the problem.
+toonstyle_add_test(toonstyle_malformed_integration_test
+  SOURCES malformed_requests_test.cc cluster.cc
+  DEPS toonstyle::proto toonstyle::service_common toonstyle::sample toonstyle::skeleton)
+target_compile_definitions(toonstyle_malformed_integration_test PRIVATE
+  TOONSTYLE_EXTRACTOR_BIN="$<TARGET_FILE:toonstyle-extractor>"
+  TOONSTYLE_MODEL_BIN="$<TARGET_FILE:toonstyle-model>"
+  TOONSTYLE_RENDERER_BIN="$<TARGET_FILE:toonstyle-renderer>")
+add_dependencies(toonstyle_malformed_integration_test
+  toonstyle-extractor toonstyle-model toonstyle-renderer)
+
 # The evaluation command (bench/toonstyle-eval) on real data, --quick.
 toonstyle_add_test(toonstyle_eval_integration_test
   SOURCES eval_test.cc cluster.cc

@@ -8,6 +8,7 @@ toonstyle_add_test(toonstyle_services_test
     render_formats_test.cc
     renderer_characters_test.cc
     client_args_test.cc
+    limits_test.cc
   DEPS
     toonstyle::service_common
     toonstyle_extractor_lib
