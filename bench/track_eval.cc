@@ -54,7 +54,7 @@
 ABSL_FLAG(std::string, clips, "", "folder of clip folders (default: shared data/clips)");
 ABSL_FLAG(std::string, spacings, "60,30,15,10", "keyframe spacings N to evaluate");
 ABSL_FLAG(std::string, out, "track_out", "where results.csv and the plots go");
-ABSL_FLAG(std::string, trackers, "interpolate,lk,contour,contour_no_eq1,contour_no_color,contour_no_kinematic,contour_no_rigid",
+ABSL_FLAG(std::string, trackers, "interpolate,lk,contour,contour_no_eq1,contour_no_color,contour_no_kinematic,contour_no_search,contour_no_rigid",
           "runs to compare");
 ABSL_FLAG(bool, per_joint, false, "also print each run's mean error per key point");
 ABSL_FLAG(bool, per_frame, false,
@@ -62,6 +62,9 @@ ABSL_FLAG(bool, per_frame, false,
           "errors (px) and confidences");
 ABSL_FLAG(int, contour_max_iterations, -1,
           "override ContourOptions.energy.max_iterations (-1: the default; 0: the initial guess only)");
+ABSL_FLAG(std::vector<std::string>, contour_option, {},
+          "NAME=VALUE settings of every contour run (comma separated; tracker option names as in "
+          "`toonstyle extract --option`)");
 ABSL_FLAG(std::string, overlay_frames, "7",
           "frames (comma separated) of which the contour run at --plot_spacing writes an overlay PNG "
           "(tracked curves and points; the true points as white dots)");
@@ -78,29 +81,30 @@ std::string DefaultClips() {
   return (fs::path(env != nullptr && *env ? env : "../shared") / "data" / "clips").string();
 }
 
+// A run is a tracker name, or contour_no_<part> for the contour tracker
+// with one part switched off (ablations); --contour_option settings apply
+// to every contour run.
 absl::StatusOr<std::unique_ptr<tracking::Tracker>> MakeRun(const std::string& name) {
-  tracking::ContourOptions o;
+  static const std::map<std::string, std::string> kAblations = {
+      {"contour_no_eq1", "sketch"},          {"contour_no_color", "color_penalty"},
+      {"contour_no_kinematic", "kinematic_prior"}, {"contour_no_search", "bone_search"},
+      {"contour_no_rigid", "rigid_fallback"}};
+  const auto ablation = kAblations.find(name);
+  if (name != "contour" && ablation == kAblations.end()) return tracking::MakeTracker(name);
+  tracking::TrackerSettings settings;
+  for (const std::string& kv : absl::GetFlag(FLAGS_contour_option)) {
+    const std::vector<std::string> parts = absl::StrSplit(kv, absl::MaxSplits('=', 1));
+    double v = 0;
+    if (parts.size() != 2 || !absl::SimpleAtod(parts[1], &v)) {
+      return absl::InvalidArgumentError("--contour_option wants NAME=VALUE, got '" + kv + "'");
+    }
+    settings[parts[0]] = v;
+  }
   if (absl::GetFlag(FLAGS_contour_max_iterations) >= 0) {
-    o.energy.max_iterations = absl::GetFlag(FLAGS_contour_max_iterations);
+    settings["max_iterations"] = absl::GetFlag(FLAGS_contour_max_iterations);
   }
-  if (name == "contour") return tracking::MakeContourTracker(o);
-  if (name == "contour_no_eq1") {
-    o.energy.sketch = false;
-    return tracking::MakeContourTracker(o);
-  }
-  if (name == "contour_no_color") {
-    o.energy.color_penalty = false;
-    return tracking::MakeContourTracker(o);
-  }
-  if (name == "contour_no_kinematic") {
-    o.kinematic_prior = false;
-    return tracking::MakeContourTracker(o);
-  }
-  if (name == "contour_no_rigid") {
-    o.rigid_fallback = false;
-    return tracking::MakeContourTracker(o);
-  }
-  return tracking::MakeTracker(name);
+  if (ablation != kAblations.end()) settings[ablation->second] = 0;
+  return tracking::MakeTracker("contour", settings);
 }
 
 struct Score {

@@ -13,6 +13,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_format.h"
 #include "core/skeleton/joints.h"
+#include "core/tracking/bone_search.h"
 #include "core/tracking/contour_image.h"
 #include "core/tracking/contour_keypoints.h"
 #include "core/tracking/contour_propagate.h"
@@ -185,6 +186,22 @@ class ContourTracker : public Tracker {
 
  private:
   absl::StatusOr<KeyState> MakeKeyState(const Clip& clip, const Keyframe& key) const;
+  // The initial guess of limb l over an interval of T + 1 frames by the
+  // articulated search (bone_search.h): its proximal joint per frame from
+  // the torso's anchors (anchor_fwd / anchor_bwd, blended by time) or from
+  // the searched distal joint of its parent limb (parent_distal), its length
+  // interpolated between the keyframes. Fills fwd / bwd with the keyframes'
+  // curves carried onto the searched bone, distal with its distal joint per
+  // frame, spread with a forward-backward distance standing for the match
+  // cost (0.1 h times the cost, so a cost of 0.5 weighs as a 5% h
+  // disagreement). False (nothing filled) when a proximal joint is unknown.
+  bool SearchLimb(int l, int T, const std::vector<const FrameFeatures*>& frames, const KeyState* ka,
+                  const KeyState* kb, const std::vector<Eigen::Vector2d>& anchor_fwd,
+                  const std::vector<Eigen::Vector2d>& anchor_bwd,
+                  const std::vector<Eigen::Vector2d>* parent_distal, double height,
+                  std::vector<LimbCurves>* fwd, std::vector<LimbCurves>* bwd,
+                  std::vector<Eigen::Vector2d>* distal,
+                  std::vector<std::array<double, 2>>* spread) const;
 
   ContourOptions options_;
   SplineBasis basis_;
@@ -245,6 +262,87 @@ absl::StatusOr<KeyState> ContourTracker::MakeKeyState(const Clip& clip, const Ke
     state.limbs[l] = std::move(limb);
   }
   return state;
+}
+
+// The similarity that maps the bone p0 -> d0 onto p1 -> d1.
+Similarity BoneSimilarity(const Eigen::Vector2d& p0, const Eigen::Vector2d& d0,
+                          const Eigen::Vector2d& p1, const Eigen::Vector2d& d1) {
+  const Eigen::Vector2d u = d0 - p0, v = d1 - p1;
+  const double n = u.squaredNorm();
+  Similarity s;
+  s.a = (u.x() * v.x() + u.y() * v.y()) / n;
+  s.b = (u.x() * v.y() - u.y() * v.x()) / n;
+  s.center = p0;
+  s.t = p1 - p0;
+  return s;
+}
+
+bool ContourTracker::SearchLimb(int l, int T, const std::vector<const FrameFeatures*>& frames,
+                                const KeyState* ka, const KeyState* kb,
+                                const std::vector<Eigen::Vector2d>& anchor_fwd,
+                                const std::vector<Eigen::Vector2d>& anchor_bwd,
+                                const std::vector<Eigen::Vector2d>* parent_distal, double height,
+                                std::vector<LimbCurves>* fwd, std::vector<LimbCurves>* bwd,
+                                std::vector<Eigen::Vector2d>* distal,
+                                std::vector<std::array<double, 2>>* spread) const {
+  const LimbBone& bone = LimbBones()[l];
+  const KeyLimb* la = ka && ka->limbs[l] ? &*ka->limbs[l] : nullptr;
+  const KeyLimb* lb = kb && kb->limbs[l] ? &*kb->limbs[l] : nullptr;
+  if ((!la && !lb) || T < 1) return false;
+  std::vector<Eigen::Vector2d> prox(T + 1, Eigen::Vector2d::Constant(kNaN));
+  for (int f = 0; f <= T; ++f) {
+    const double tau = static_cast<double>(f) / T;
+    if (kLimbParent[l] >= 0) {
+      if (parent_distal != nullptr && parent_distal->size() == static_cast<size_t>(T + 1)) {
+        prox[f] = (*parent_distal)[f];
+      }
+    } else if (anchor_fwd[f].allFinite() && anchor_bwd[f].allFinite()) {
+      prox[f] = (1 - tau) * anchor_fwd[f] + tau * anchor_bwd[f];
+    } else {
+      prox[f] = anchor_fwd[f].allFinite() ? anchor_fwd[f] : anchor_bwd[f];
+    }
+  }
+  Eigen::Vector2d pa, da, pb, db;
+  if (la) prox[0] = pa = Point(ka->points, bone.proximal), da = Point(ka->points, bone.distal);
+  if (lb) prox[T] = pb = Point(kb->points, bone.proximal), db = Point(kb->points, bone.distal);
+  for (const Eigen::Vector2d& p : prox) {
+    if (!p.allFinite()) return false;
+  }
+  std::vector<double> length(T + 1);
+  for (int f = 0; f <= T; ++f) {
+    const double tau = static_cast<double>(f) / T;
+    length[f] = la && lb ? (1 - tau) * (da - pa).norm() + tau * (db - pb).norm()
+                         : (la ? (da - pa).norm() : (db - pb).norm());
+  }
+  BoneTemplate ta, tb;
+  std::vector<const BoneTemplate*> templates;
+  if (la) {
+    ta = MakeBoneTemplate(*frames[0], LimbRegion(basis_, la->curves), pa, da);
+    templates.push_back(&ta);
+  }
+  if (lb) {
+    tb = MakeBoneTemplate(*frames[T], LimbRegion(basis_, lb->curves), pb, db);
+    templates.push_back(&tb);
+  }
+  const double first = la ? std::atan2(da.y() - pa.y(), da.x() - pa.x()) : kNaN;
+  const double last = lb ? std::atan2(db.y() - pb.y(), db.x() - pb.x()) : kNaN;
+  const BonePath path = SearchBonePath(frames, prox, length, templates, first, last, options_.bone);
+  distal->assign(T + 1, Eigen::Vector2d::Zero());
+  spread->assign(T + 1, {0.0, 0.0});
+  fwd->assign(T + 1, LimbCurves{});
+  bwd->assign(T + 1, LimbCurves{});
+  for (int f = 0; f <= T; ++f) {
+    const Eigen::Vector2d d =
+        prox[f] + length[f] * Eigen::Vector2d(std::cos(path.angle[f]), std::sin(path.angle[f]));
+    (*distal)[f] = d;
+    if (la) (*fwd)[f] = Transform(la->curves, BoneSimilarity(pa, da, prox[f], d));
+    if (lb) (*bwd)[f] = Transform(lb->curves, BoneSimilarity(pb, db, prox[f], d));
+    const double s = 0.1 * height * path.cost[f];
+    (*spread)[f] = {s, s};
+  }
+  if (la) (*distal)[0] = da;
+  if (lb) (*distal)[T] = db;
+  return true;
 }
 
 // Accumulates estimates of each key point per frame, each weighted by how
@@ -357,6 +455,9 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
     // first, alone: the others take its motion as a candidate.
     std::vector<Similarity> body_fwd, body_bwd;
     std::array<std::vector<LimbCurves>, kNumLimbs> limb_fwd, limb_bwd;  // initial guesses
+    // With options_.bone_search: each limb's distal joint per frame as the
+    // search placed it (the anchor of the limb below it); empty otherwise.
+    std::array<std::vector<Eigen::Vector2d>, kNumLimbs> searched_distal;
     auto run = [&](int task) {
       if (task < kNumLimbs) {
         const int l = task;
@@ -405,20 +506,60 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
         std::vector<LimbCurves> solved(T + 1);
         std::vector<std::array<double, 2>> spread(T + 1, {0.0, 0.0});
         if (la && lb) {
+          // Levenberg-Marquardt from the propagation's guess and, with
+          // bone_search, from the articulated search's; the lower final
+          // energy wins (two starts of one objective).
+          auto solve = [&](const std::vector<LimbCurves>& gf, const std::vector<LimbCurves>& gb,
+                           bool time_blend, IntervalProblem* problem) {
+            problem->basis = &basis_;
+            problem->frames = frames;
+            problem->curves.resize(T + 1);
+            for (int f = 0; f <= T; ++f) {
+              const double tau = static_cast<double>(f) / T;
+              const double w = time_blend ? tau : BlendWeight(tau, rms_fwd[f], rms_bwd[f]);
+              problem->curves[f] = Blend(gf[f], gb[f], w);
+            }
+            problem->curves[0] = la->curves;
+            problem->curves[T] = lb->curves;
+            return SolveInterval(options_.energy, problem).final_cost;
+          };
           IntervalProblem problem;
-          problem.basis = &basis_;
-          problem.frames = frames;
-          problem.curves.resize(T + 1);
+          const double cost = solve(fwd, bwd, false, &problem);
           for (int f = 0; f <= T; ++f) {
-            const double tau = static_cast<double>(f) / T;
-            problem.curves[f] = Blend(fwd[f], bwd[f], BlendWeight(tau, rms_fwd[f], rms_bwd[f]));
             const auto jf = LimbJoints(*la, fwd[f]), jb = LimbJoints(*lb, bwd[f]);
             spread[f] = {(jf[0] - jb[0]).norm(), (jf[1] - jb[1]).norm()};
           }
-          problem.curves[0] = la->curves;
-          problem.curves[T] = lb->curves;
-          SolveInterval(options_.energy, &problem);
+          std::vector<LimbCurves> sf, sb;
+          std::vector<Eigen::Vector2d> distal;
+          std::vector<std::array<double, 2>> search_spread;
+          if (options_.bone_search &&
+              SearchLimb(l, T, frames, ka, kb, anchor_fwd, anchor_bwd,
+                         parent >= 0 ? &searched_distal[parent] : nullptr, height, &sf, &sb, &distal,
+                         &search_spread)) {
+            // Where the two guesses agree (every joint within 2% of the
+            // height) they lead to the same minimum: one solve is enough.
+            double apart = 0;
+            for (int f = 1; f < T; ++f) {
+              const double tau = static_cast<double>(f) / T;
+              const auto jp = LimbJoints(*la, Blend(fwd[f], bwd[f], BlendWeight(tau, rms_fwd[f], rms_bwd[f])));
+              const auto js = LimbJoints(*la, Blend(sf[f], sb[f], tau));
+              apart = std::max({apart, (jp[0] - js[0]).norm(), (jp[1] - js[1]).norm()});
+            }
+            IntervalProblem alternative;
+            if (apart > 0.02 * height && solve(sf, sb, true, &alternative) < cost) {
+              problem = std::move(alternative);
+              fwd = std::move(sf);
+              bwd = std::move(sb);
+              spread = std::move(search_spread);
+            }
+          }
           solved = std::move(problem.curves);
+          // The limb below hangs from this one's solved distal joint.
+          searched_distal[l].resize(T + 1);
+          for (int f = 0; f <= T; ++f) {
+            const double tau = static_cast<double>(f) / T;
+            searched_distal[l][f] = (1 - tau) * LimbJoints(*la, solved[f])[1] + tau * LimbJoints(*lb, solved[f])[1];
+          }
         } else {
           solved = la ? fwd : bwd;
         }

@@ -16,7 +16,15 @@
 //      and backward from the last keyframe (contour_propagate.h); the two
 //      proposals blended by time (1 - tau, tau) times each one's fit
 //      quality (FitQuality), so a direction that lost the limb hands over;
-//   2. Levenberg-Marquardt on the interval's energy (contour_energy.h);
+//      with bone_search, a second initial guess from the articulated
+//      search (bone_search.h): the limb's angle about its parent's joint
+//      (the torso's for upper limbs, the solved upper limb's distal joint
+//      for forearms and shins) over all frames of the interval at once,
+//      scored by both keyframes' appearance of the limb;
+//   2. Levenberg-Marquardt on the interval's energy (contour_energy.h),
+//      from each guess where the two differ by more than 2% of the height;
+//      the lower final energy wins (confidence then from the search's match
+//      cost, see SearchLimb);
 //   3. joints by Eq. 2-3 with the weights blended between the keyframes
 //      (a joint on two limbs, e.g. the elbow, averages both);
 //   4. pelvis, spine, thorax, neck and the limb roots by a similarity fit
@@ -49,6 +57,7 @@
 
 #include <memory>
 
+#include "core/tracking/bone_search.h"
 #include "core/tracking/contour_energy.h"
 #include "core/tracking/contour_limb.h"
 #include "core/tracking/tracker.h"
@@ -61,6 +70,11 @@ struct ContourOptions {
   EnergyOptions energy;     // weights, Eq. 1 and color penalty switches
   ProposalOptions proposal; // curves at keyframes without outlines
   int threads = 2;          // limbs solved in parallel (1 = sequential)
+  // The initial guess of each limb by the articulated search of its angle
+  // about its parent's joint over the whole interval (bone_search.h); false:
+  // by frame-to-frame region fits (contour_propagate.h; ablation).
+  bool bone_search = true;
+  BoneSearchOptions bone;
   // Between keyframes, pull each limb joint and the head towards its bone
   // length interpolated from the keyframes, by one minus the point's
   // confidence (ApplyKinematicPrior, contour_keypoints.h); false: the

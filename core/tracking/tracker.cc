@@ -116,6 +116,7 @@ absl::Status Apply(const std::vector<Setting<Options>>& table, const TrackerSett
 #define TS_ED(F) {#F, Setting<ContourOptions>::kDouble, [](ContourOptions& o, double v) { o.energy.F = v; }}
 #define TS_EI(F) {#F, Setting<ContourOptions>::kInt, [](ContourOptions& o, double v) { o.energy.F = static_cast<int>(v); }}
 #define TS_EB(F) {#F, Setting<ContourOptions>::kBool, [](ContourOptions& o, double v) { o.energy.F = v != 0; }}
+#define TS_BD(F) {"bone_" #F, Setting<ContourOptions>::kDouble, [](ContourOptions& o, double v) { o.bone.F = v; }}
 
 const std::vector<Setting<LkOptions>>& LkSettings() {
   static const auto* t = new std::vector<Setting<LkOptions>>{
@@ -129,6 +130,8 @@ const std::vector<Setting<ContourOptions>>& ContourSettings() {
   static const auto* t = new std::vector<Setting<ContourOptions>>{
       TS_I(ContourOptions, control_points), TS_I(ContourOptions, samples),   TS_I(ContourOptions, threads),
       TS_B(ContourOptions, kinematic_prior), TS_B(ContourOptions, rigid_fallback),
+      TS_B(ContourOptions, bone_search), TS_BD(truncation), TS_BD(smoothness), TS_BD(step_scale), TS_BD(max_step),
+      {"bone_bins", Setting<ContourOptions>::kInt, [](ContourOptions& o, double v) { o.bone.bins = static_cast<int>(v); }},
       TS_ED(shape_weight),  TS_ED(keyframe_shape_weight), TS_ED(edge_weight), TS_ED(appearance_weight),
       TS_ED(sketch_weight), TS_ED(color_weight),          TS_EB(sketch),      TS_EB(color_penalty),
       TS_EI(max_iterations), TS_EI(coarse_levels)};
@@ -136,6 +139,7 @@ const std::vector<Setting<ContourOptions>>& ContourSettings() {
 }
 
 #undef TS_D
+#undef TS_BD
 #undef TS_I
 #undef TS_B
 #undef TS_ED
