@@ -460,9 +460,9 @@ TEST(ServicesEndToEnd, JobsOutliveWatchersAndCorruptVersionsAreRefused) {
   EXPECT_EQ(trr.sequence().num_frames(), lib[0].num_frames());
   EXPECT_EQ(trr.sequence().character(), lib.back().character);
 
-  // Cancelling a long job.
-  train.mutable_options()->set_max_iter(100000);
-  train.mutable_options()->set_pooled_iter(100000);
+  // Cancelling a long job (the most iterations the server allows per stage).
+  train.mutable_options()->set_max_iter(20000);
+  train.mutable_options()->set_pooled_iter(20000);
   train.mutable_options()->set_tol(1e-300);
   ASSERT_TRUE(Call(&v1::ModelService::Stub::StartTraining, model.get(), train, &started).ok());
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
