@@ -505,6 +505,7 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
         }
         std::vector<LimbCurves> solved(T + 1);
         std::vector<std::array<double, 2>> spread(T + 1, {0.0, 0.0});
+        bool from_search = false;
         if (la && lb) {
           // Levenberg-Marquardt from the propagation's guess and, with
           // bone_search, from the articulated search's; the lower final
@@ -546,11 +547,13 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
               apart = std::max({apart, (jp[0] - js[0]).norm(), (jp[1] - js[1]).norm()});
             }
             IntervalProblem alternative;
-            if (apart > 0.02 * height && solve(sf, sb, true, &alternative) < cost) {
+            const double alt_cost = apart > 0.02 * height ? solve(sf, sb, true, &alternative) : -1;
+            if (apart > 0.02 * height && alt_cost < cost) {
               problem = std::move(alternative);
               fwd = std::move(sf);
               bwd = std::move(sb);
               spread = std::move(search_spread);
+              from_search = true;
             }
           }
           solved = std::move(problem.curves);
@@ -576,7 +579,9 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
           } else {
             joints = LimbJoints(la ? *la : *lb, solved[f]);
           }
-          sums.Add(frame, bone.proximal, joints[0], spread[f][0]);
+          // A searched limb's proximal joint is where its parent put it:
+          // no evidence of its own.
+          if (!from_search) sums.Add(frame, bone.proximal, joints[0], spread[f][0]);
           sums.Add(frame, bone.distal, joints[1], spread[f][1]);
         }
         return;
