@@ -368,6 +368,111 @@ TEST(ContourTracker, TracksASyntheticFigureBetweenKeyframes) {
   EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
 }
 
+// Keyframes of the synthetic figure at `frames` with its true key points;
+// with `outlines`, every limb's two outlines as a user would draw them
+// (polylines at the drawn outline's centre, 6 px either side of the bone,
+// running 20% beyond both joints) and the four calibration points of
+// Fig. 3 where the joints' cross-sections meet them.
+Annotations FigureKeyframes(const std::vector<Eigen::MatrixXd>& truth, const std::vector<int>& frames,
+                            bool outlines) {
+  Annotations a;
+  for (int f : frames) {
+    Keyframe k;
+    k.frame = f;
+    k.points = truth[f];
+    if (outlines) {
+      for (const LimbBone& bone : LimbBones()) {
+        const Eigen::Vector2d p = truth[f].row(bone.proximal).transpose();
+        const Eigen::Vector2d d = truth[f].row(bone.distal).transpose();
+        const Eigen::Vector2d u = (d - p).normalized(), n(-u.y(), u.x());
+        LimbAnnotation limb;
+        Eigen::Matrix<double, 4, 2> cal;
+        for (int c = 0; c < 2; ++c) {
+          const double side = c == 0 ? 6.0 : -6.0;
+          limb.outline[c].resize(7, 2);
+          for (int i = 0; i < 7; ++i) {
+            const double t = -0.2 + 1.4 * i / 6.0;
+            limb.outline[c].row(i) = (p + t * (d - p) + side * n).transpose();
+          }
+          cal.row(2 * c) = (p + side * n).transpose();
+          cal.row(2 * c + 1) = (d + side * n).transpose();
+        }
+        limb.calibration = cal;
+        k.limbs[bone.name] = limb;
+      }
+    }
+    a.keyframes.push_back(k);
+  }
+  return a;
+}
+
+double MeanJointError(const TrackResult& r, const std::vector<Eigen::MatrixXd>& truth, int lo, int hi) {
+  double err = 0;
+  int n = 0;
+  for (int f = lo; f <= hi; ++f) {
+    for (int j = 0; j < kNumJoints; ++j, ++n) err += (r.sequence.at(f, j) - truth[f].row(j).transpose()).norm();
+  }
+  return err / n;
+}
+
+TEST(ContourTracker, UsesTheUsersOutlinesAndCalibrationPoints) {
+  const int T = 8;
+  Clip clip;
+  std::vector<Eigen::MatrixXd> truth;
+  SyntheticFigure(T, false, &clip, &truth);
+  const Annotations a = FigureKeyframes(truth, {0, T}, true);
+  ASSERT_TRUE(ValidateAnnotations(a, T + 1).ok());
+  auto result = MakeContourTracker()->Track(clip, a);
+  ASSERT_TRUE(result.ok()) << result.status();
+  // At a keyframe the curves are the user's (fitted by the spline): every
+  // sample within a pixel of the drawn polyline's line.
+  for (int l = 0; l < kNumLimbs; ++l) {
+    const LimbAnnotation& user = a.keyframes[0].limbs.at(LimbBones()[l].name);
+    for (int c = 0; c < 2; ++c) {
+      const Eigen::MatrixXd& curve = result->curves[0][2 * l + c];
+      ASSERT_GT(curve.rows(), 0) << LimbBones()[l].name;
+      const Eigen::Vector2d a0 = user.outline[c].row(0).transpose(), a1 = user.outline[c].bottomRows(1).transpose();
+      const Eigen::Vector2d dir = (a1 - a0).normalized();
+      for (int i = 0; i < curve.rows(); ++i) {
+        const Eigen::Vector2d q = curve.row(i).transpose() - a0;
+        EXPECT_LT(std::abs(q.x() * dir.y() - q.y() * dir.x()), 1.0) << LimbBones()[l].name << " curve " << c;
+      }
+      // ... and as long: from 20% before the proximal joint to 20% past
+      // the distal one (a proposal from the frame stays within the bone).
+      EXPECT_LT((curve.row(0).transpose() - a0).norm(), 1.0) << LimbBones()[l].name << " curve " << c;
+      EXPECT_LT((curve.bottomRows(1).transpose() - a1).norm(), 1.0) << LimbBones()[l].name << " curve " << c;
+    }
+  }
+  // Key points at the keyframes as annotated; in between as good as from
+  // key points alone (the calibration weights reproduce the joints).
+  EXPECT_LT(MeanJointError(*result, truth, 0, 0), 1e-9);
+  EXPECT_LT(MeanJointError(*result, truth, 1, T - 1), 1.5);
+}
+
+TEST(ContourTracker, FramesBeforeTheFirstAndAfterTheLastKeyframeFollowOneSide) {
+  const int T = 12;
+  Clip clip;
+  std::vector<Eigen::MatrixXd> truth;
+  SyntheticFigure(T, false, &clip, &truth);
+  auto result = MakeContourTracker()->Track(clip, FigureKeyframes(truth, {3, 9}, false));
+  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_EQ(result->sequence.num_frames(), T + 1);
+  EXPECT_TRUE(ValidateSequence(result->sequence).ok());
+  // Held points (the keyframes' own, as an interpolating baseline would
+  // hold them) are far off there; propagation from one side is not.
+  double held = 0;
+  int n = 0;
+  for (int f : {0, 1, 2, 10, 11, 12}) {
+    const Eigen::MatrixXd& key = truth[f < 3 ? 3 : 9];
+    for (int j = 0; j < kNumJoints; ++j, ++n) held += (key.row(j) - truth[f].row(j)).norm();
+  }
+  held /= n;
+  EXPECT_GT(held, 4.0);
+  EXPECT_LT(MeanJointError(*result, truth, 0, 2), 0.5 * held);
+  EXPECT_LT(MeanJointError(*result, truth, 10, T), 0.5 * held);
+  EXPECT_LT(MeanJointError(*result, truth, 4, 8), 1.5);
+}
+
 // A random skeleton: each bone of KinematicBones() from its (already
 // placed) proximal joint at a random angle and length.
 Eigen::MatrixXd RandomSkeleton(std::mt19937* rng) {
