@@ -50,4 +50,27 @@ absl::Status TakeLimitFlag(std::vector<std::string>& args, const std::string& na
   return absl::OkStatus();
 }
 
+ConcurrencySlot::ConcurrencySlot(std::atomic<int>* in_use, int limit)
+    : in_use_(in_use), limit_(limit) {
+  int n = in_use_->load();
+  while (n < limit_) {
+    if (in_use_->compare_exchange_weak(n, n + 1)) {
+      acquired_ = true;
+      break;
+    }
+  }
+}
+
+ConcurrencySlot::~ConcurrencySlot() {
+  if (acquired_) in_use_->fetch_sub(1);
+}
+
+absl::Status ConcurrencySlot::status(absl::string_view field, absl::string_view what,
+                                     absl::string_view flag) const {
+  if (acquired_) return absl::OkStatus();
+  return absl::ResourceExhaustedError(absl::StrCat(field, ": ", limit_, " ", what,
+                                                   " already running, this server's limit (--",
+                                                   flag, "); retry later"));
+}
+
 }  // namespace toonstyle::service

@@ -13,9 +13,11 @@
 // Limit flags are `--name=N` / `--name N` service flags (TakeServiceFlag),
 // taken out of argv before ParseServerFlags sees it.
 //
-// Thread-safety: pure functions; safe from any thread.
+// Thread-safety: pure functions, safe from any thread; ConcurrencySlot
+// counts on an atomic shared by the calls it bounds.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -43,5 +45,28 @@ absl::Status TakeLimitFlag(std::vector<std::string>& args, const std::string& na
                            int64_t min, int64_t max, int64_t* out);
 absl::Status TakeLimitFlag(std::vector<std::string>& args, const std::string& name,
                            int min, int max, int* out);
+
+// One of at most `limit` calls at once (e.g. renders): taken on
+// construction when fewer than `limit` are in use, given back on
+// destruction. A call that gets none is refused, not queued, so a burst of
+// requests cannot pile up work behind the ones running.
+class ConcurrencySlot {
+ public:
+  ConcurrencySlot(std::atomic<int>* in_use, int limit);
+  ~ConcurrencySlot();
+  ConcurrencySlot(const ConcurrencySlot&) = delete;
+  ConcurrencySlot& operator=(const ConcurrencySlot&) = delete;
+
+  // OK when taken; else ResourceExhausted "<field>: <limit> <what> already
+  // running, this server's limit (--<flag>); retry later".
+  absl::Status status(absl::string_view field, absl::string_view what,
+                      absl::string_view flag) const;
+  bool acquired() const { return acquired_; }
+
+ private:
+  std::atomic<int>* in_use_;
+  int limit_;
+  bool acquired_ = false;
+};
 
 }  // namespace toonstyle::service

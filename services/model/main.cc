@@ -30,7 +30,8 @@ std::string Usage() {
          "  --max_iter=N           max_iter / pooled_iter per stage (default 20000)\n"
          "  --max_encode_iter=N    encode_iter of training, Translate, Encode (default 10000)\n"
          "  --max_frames=N         frames of one sequence (default 100000)\n"
-         "  --max_sequences=N      sequences in one AddSequences (default 10000)\n";
+         "  --max_sequences=N      sequences in one AddSequences (default 10000)\n"
+         "  --max_jobs=N           training jobs queued or running at once (default 16)\n";
 }
 
 bool ParsePositive(const std::string& s, int* out) {
@@ -72,7 +73,8 @@ int main(int argc, char** argv) {
         TakeLimitFlag(args, "max_iter", 1, 1 << 30, &limits.max_iter),
         TakeLimitFlag(args, "max_encode_iter", 1, 1 << 30, &limits.max_encode_iter),
         TakeLimitFlag(args, "max_frames", 1, toonstyle::kMaxSequenceFrames, &limits.max_frames),
-        TakeLimitFlag(args, "max_sequences", 1, 1 << 30, &limits.max_sequences)}) {
+        TakeLimitFlag(args, "max_sequences", 1, 1 << 30, &limits.max_sequences),
+        TakeLimitFlag(args, "max_jobs", 1, 1 << 20, &limits.max_jobs)}) {
     if (!st.ok()) {
       std::cerr << "toonstyle-model: " << st.message() << "\n\n" << Usage();
       return 2;

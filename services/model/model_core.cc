@@ -126,6 +126,17 @@ absl::StatusOr<JobSnapshot> ModelCore::StartTraining(const JobSpec& spec) {
         "' with ", info->motion_classes.size(), " motion classes at rank ", spec.options.rank,
         " needs min(classes, rank) = ", weights, " (or none)"));
   }
+  // A soft cap (two calls at once may both pass it): what the workers have
+  // not finished yet.
+  absl::StatusOr<std::vector<JobSnapshot>> jobs = jobs_->List();
+  if (!jobs.ok()) return jobs.status();
+  const int64_t pending = std::count_if(jobs->begin(), jobs->end(),
+                                        [](const JobSnapshot& j) { return !j.terminal(); });
+  if (pending >= options_.limits.max_jobs) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "StartTraining: ", pending, " training jobs already queued or running, this server's "
+        "limit (--max_jobs); retry later or cancel one"));
+  }
   absl::StatusOr<JobSnapshot> snap = jobs_->Submit(spec);
   if (!snap.ok()) return snap.status();
   logger_->info("event=job_queued job={} model={} dataset={} rank={}", snap->id,

@@ -44,6 +44,9 @@ struct ModelLimits {
   int max_frames = 100'000;
   // Sequences in one AddSequences request (--max_sequences).
   int max_sequences = 10'000;
+  // Training jobs queued or running at once (--max_jobs); StartTraining
+  // beyond it is refused, so a burst cannot queue hundreds of jobs.
+  int max_jobs = 16;
 };
 
 struct ModelCoreOptions {

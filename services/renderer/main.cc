@@ -33,7 +33,8 @@ std::string Usage() {
          "                         (default 16384)\n"
          "  --max_frame_mpixels=N  composed frame pixels, units of 2^20 (default 16)\n"
          "  --max_gpixels=N        frames x composed frame pixels, units of 10^9\n"
-         "                         (default 40)\n";
+         "                         (default 40)\n"
+         "  --max_renders=N        renders at once; one more is refused (default 4)\n";
 }
 
 }  // namespace
@@ -57,7 +58,8 @@ int main(int argc, char** argv) {
         TakeLimitFlag(args, "max_panel_frames", int64_t{1}, int64_t{1} << 40, &panel_frames),
         TakeLimitFlag(args, "max_frame_side", 16, kMaxRenderSide, &limits.max_frame_side),
         TakeLimitFlag(args, "max_frame_mpixels", int64_t{1}, int64_t{256}, &frame_mpixels),
-        TakeLimitFlag(args, "max_gpixels", int64_t{1}, int64_t{1} << 20, &gpixels)}) {
+        TakeLimitFlag(args, "max_gpixels", int64_t{1}, int64_t{1} << 20, &gpixels),
+        TakeLimitFlag(args, "max_renders", 1, 1024, &limits.max_renders)}) {
     if (!st.ok()) {
       std::cerr << "toonstyle-renderer: " << st.message() << "\n\n" << Usage();
       return 2;

@@ -61,6 +61,9 @@ struct RenderLimits {
   int progress_every = 1;
   // Threads drawing MP4/GIF frames ahead of the encoder (1..8).
   int draw_workers = 2;
+  // Renders running at once in one server (RendererService; --max_renders);
+  // one more is ResourceExhausted at once rather than queued.
+  int max_renders = 4;
 };
 
 // Writes one message; false when the client is gone (stops the render).

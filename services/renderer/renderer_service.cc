@@ -13,6 +13,10 @@ namespace toonstyle::service {
 grpc::Status RendererService::Render(
     grpc::ServerContext* context, const v1::RenderRequest* request,
     grpc::ServerWriter<v1::RenderChunk>* writer) {
+  const ConcurrencySlot slot(&renders_, limits_.max_renders);
+  if (!slot.acquired()) {
+    return Done("render", "", slot.status("Render", "renders", "max_renders"));
+  }
   const auto start = std::chrono::steady_clock::now();
   long long bytes = 0;
   auto sink = [&](const v1::RenderChunk& chunk) {

@@ -10,6 +10,7 @@
 // method from many threads at once.
 #pragma once
 
+#include <atomic>
 #include <memory>
 
 #include "services/renderer/character_library.h"
@@ -52,6 +53,7 @@ class RendererService final : public v1::Renderer::Service {
   const RenderLimits limits_;
   std::shared_ptr<spdlog::logger> logger_;
   CharacterLibrary* const characters_;  // may be null; not owned
+  std::atomic<int> renders_{0};  // running Render calls (limits_.max_renders)
 };
 
 }  // namespace toonstyle::service

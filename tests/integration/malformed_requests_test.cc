@@ -547,7 +547,19 @@ std::vector<Case> Corpus() {
       "999");
   add("translate with a 1 ms deadline",
       [](Stubs& s) {
-        return Translate(s, [](auto* r) { r->set_encode_iter(5000); }, std::chrono::milliseconds(1));
+        // 20,000 frames: more than a millisecond of work for the server.
+        return Translate(
+            s,
+            [](auto* r) {
+              v1::SkeletonSequence one = SampleProto(), many = one;
+              many.clear_confidence();
+              while (many.num_frames() < 20'000) {
+                many.mutable_points()->MergeFrom(one.points());
+                many.set_num_frames(many.num_frames() + one.num_frames());
+              }
+              *r->mutable_source() = many;
+            },
+            std::chrono::milliseconds(1));
       },
       kDeadline, "");
   add("encode encode_iter -1",
@@ -902,6 +914,85 @@ TEST_F(MalformedRequests, EveryNamedRpcRefusesBadNames) {
   EXPECT_FALSE(fs::exists(data.parent_path() / "x"));
   EXPECT_FALSE(fs::exists(data / "models" / "x"));
   EXPECT_FALSE(fs::exists(data / "characters" / "x"));
+  ExpectAllServing();
+}
+
+// Renders at once are capped (--max_renders, default 4): one more is
+// refused at once while the others go on.
+TEST_F(MalformedRequests, RendersBeyondTheConcurrencyCapAreRefused) {
+  Stubs s = MakeStubs();
+  v1::RenderRequest slow = RenderOf(SampleProto());  // 1 PNG a frame, slow at this size
+  slow.mutable_style()->set_width(2048);
+  slow.mutable_style()->set_height(2048);
+  constexpr int kCap = 4;
+  std::vector<std::unique_ptr<grpc::ClientContext>> contexts;
+  std::vector<std::unique_ptr<grpc::ClientReader<v1::RenderChunk>>> running;
+  for (int i = 0; i < kCap; ++i) {
+    contexts.push_back(std::make_unique<grpc::ClientContext>());
+    SetDeadline(contexts.back().get(), std::chrono::seconds(120));
+    running.push_back(s.renderer->Render(contexts.back().get(), slow));
+    v1::RenderChunk first;
+    ASSERT_TRUE(running.back()->Read(&first)) << "render " << i << " did not start";
+  }
+  const grpc::Status refused = RenderStatus(s, RenderOf(SampleProto()));
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << refused.error_message();
+  EXPECT_NE(refused.error_message().find("--max_renders"), std::string::npos)
+      << refused.error_message();
+  for (auto& c : contexts) c->TryCancel();
+  for (auto& r : running) {
+    v1::RenderChunk chunk;
+    while (r->Read(&chunk)) {
+    }
+    r->Finish();
+  }
+  // The slots are given back: a render goes through again.
+  grpc::Status again;
+  for (int attempt = 0; attempt < 50; ++attempt) {
+    again = RenderStatus(s, RenderOf(SampleProto()));
+    if (again.error_code() != grpc::StatusCode::RESOURCE_EXHAUSTED) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_TRUE(again.ok()) << again.error_message();
+  ExpectAllServing();
+}
+
+// Training jobs queued or running are capped (--max_jobs, default 16).
+TEST_F(MalformedRequests, TrainingJobsBeyondTheQueueCapAreRefused) {
+  Stubs s = MakeStubs();
+  auto long_job = [](v1::NnsfOptions* o) {
+    o->set_max_iter(20000);
+    o->set_pooled_iter(20000);
+    o->set_tol(1e-300);
+  };
+  v1::AddSequencesRequest add;
+  add.set_dataset("queue");
+  add.set_create_if_missing(true);
+  const absl::StatusOr<std::vector<SkeletonSequence>> library = sample::GenerateSampleLibrary({});
+  ASSERT_TRUE(library.ok()) << library.status();
+  for (const auto& seq : *library) *add.add_sequences() = service::ToProto(seq);
+  ASSERT_TRUE(Unary(&v1::ModelService::Stub::AddSequences, s.model.get(), add).ok());
+  std::vector<std::string> ids;
+  grpc::Status st;
+  for (int i = 0; i < 40; ++i) {
+    v1::TrainRequest req;
+    req.set_dataset("queue");
+    req.set_model("queued");
+    long_job(req.mutable_options());
+    grpc::ClientContext ctx;
+    SetDeadline(&ctx, std::chrono::seconds(30));
+    v1::StartTrainingResponse resp;
+    st = s.model->StartTraining(&ctx, req, &resp);
+    if (!st.ok()) break;
+    ids.push_back(resp.job().id());
+  }
+  EXPECT_EQ(ids.size(), 16u);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << st.error_message();
+  EXPECT_NE(st.error_message().find("--max_jobs"), std::string::npos) << st.error_message();
+  for (const std::string& id : ids) {
+    v1::CancelJobRequest req;
+    req.set_id(id);
+    EXPECT_TRUE(Unary(&v1::ModelService::Stub::CancelJob, s.model.get(), req).ok()) << id;
+  }
   ExpectAllServing();
 }
 

@@ -58,6 +58,24 @@ TEST(Limits, LimitFlagsAreTakenOutAndRangeChecked) {
   }
 }
 
+TEST(Limits, ConcurrencySlotsAreBoundedAndGivenBack) {
+  std::atomic<int> in_use{0};
+  {
+    const ConcurrencySlot a(&in_use, 2), b(&in_use, 2);
+    EXPECT_TRUE(a.acquired() && b.acquired());
+    const ConcurrencySlot c(&in_use, 2);
+    EXPECT_FALSE(c.acquired());
+    ExpectStatus(c.status("Render", "renders", "max_renders"),
+                 absl::StatusCode::kResourceExhausted,
+                 "Render: 2 renders already running, this server's limit (--max_renders)");
+    EXPECT_EQ(in_use.load(), 2);
+  }
+  EXPECT_EQ(in_use.load(), 0);
+  const ConcurrencySlot d(&in_use, 2);
+  EXPECT_TRUE(d.acquired());
+  EXPECT_TRUE(d.status("Render", "renders", "max_renders").ok());
+}
+
 // A render request claiming `frames` frames (no points: the budget is
 // checked from the numbers before anything is converted).
 v1::RenderRequest Claimed(int frames, int side, int panels) {
