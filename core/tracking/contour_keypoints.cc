@@ -171,14 +171,38 @@ const std::vector<KinematicBone>& KinematicBones() {
   return *bones;
 }
 
+namespace {
+
+// The direction a bone's angle is taken against when it leaves the frame:
+// the upper bone for forearms and shins, else the torso (pelvis -> neck).
+std::pair<int, int> ReferenceOf(const KinematicBone& bone) {
+  for (const KinematicBone& up : KinematicBones()) {
+    if (up.distal == bone.proximal) return {up.proximal, up.distal};
+  }
+  return {Index(Joint::kPelvis), Index(Joint::kNeck)};
+}
+
+double AngleOf(const Eigen::Vector2d& d) { return std::atan2(d.y(), d.x()); }
+
+}  // namespace
+
 void ApplyKinematicPrior(const Eigen::MatrixXd& key_a, const Eigen::MatrixXd& key_b,
                          const std::vector<Eigen::VectorXd>& confidence,
-                         std::vector<Eigen::MatrixXd>* points) {
+                         std::vector<Eigen::MatrixXd>* points, const Eigen::Vector2d& frame_size) {
   auto finite = [](const Eigen::MatrixXd& p, int j) {
     return std::isfinite(p(j, 0)) && std::isfinite(p(j, 1));
   };
+  auto inside = [&](const Eigen::Vector2d& q) {
+    return !(frame_size.x() > 0) || (q.x() >= 0 && q.y() >= 0 && q.x() < frame_size.x() && q.y() < frame_size.y());
+  };
+  auto dir = [](const Eigen::MatrixXd& p, std::pair<int, int> b) -> Eigen::Vector2d {
+    return (p.row(b.second) - p.row(b.first)).transpose();
+  };
   const int T = static_cast<int>(points->size()) - 1;
   for (const KinematicBone& bone : KinematicBones()) {
+    const std::pair<int, int> ref = ReferenceOf(bone), self = {bone.proximal, bone.distal};
+    const bool has_ref = finite(key_a, ref.first) && finite(key_a, ref.second) &&
+                         finite(key_b, ref.first) && finite(key_b, ref.second);
     if (!finite(key_a, bone.proximal) || !finite(key_a, bone.distal) ||
         !finite(key_b, bone.proximal) || !finite(key_b, bone.distal)) {
       continue;
@@ -193,6 +217,19 @@ void ApplyKinematicPrior(const Eigen::MatrixXd& key_a, const Eigen::MatrixXd& ke
       if (d.norm() <= 0) continue;  // no direction to keep
       const double tau = static_cast<double>(f) / T;
       const double bone_length = (1 - tau) * la + tau * lb;
+      if (has_ref && finite(p, ref.first) && finite(p, ref.second)) {
+        // The bone turned against its reference as between the keyframes;
+        // where that puts the joint outside the frame, the image holds no
+        // evidence of it, and this is the estimate.
+        const double rel_a = std::remainder(AngleOf(dir(key_a, self)) - AngleOf(dir(key_a, ref)), 2 * M_PI);
+        const double rel_b = std::remainder(AngleOf(dir(key_b, self)) - AngleOf(dir(key_b, ref)), 2 * M_PI);
+        const double angle = AngleOf(dir(p, ref)) + rel_a + tau * std::remainder(rel_b - rel_a, 2 * M_PI);
+        const Eigen::Vector2d q = root + bone_length * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+        if (!inside(q)) {
+          p.row(bone.distal) = q.transpose();
+          continue;
+        }
+      }
       const double c = std::clamp(confidence[f](bone.distal), 0.0, 1.0);
       const double length = bone_length + c * (d.norm() - bone_length);
       p.row(bone.distal) = (root + length * d.normalized()).transpose();

@@ -92,8 +92,14 @@ const std::vector<KinematicBone>& KinematicBones();
 // points: T + 1 frames of 17 by 2 (frames 0 and T are the keyframes; only
 // 1..T-1 change); confidence: T + 1 frames of 17 in [0, 1]. A bone missing
 // in either keyframe, or with a joint missing in a frame, is left as it is.
+// frame_size (width, height; 0 = unknown): a joint that the bone's angle
+// against its reference (the upper bone for forearms and shins, else the
+// torso's pelvis -> neck), interpolated between the keyframes, puts outside
+// the frame goes there, at the interpolated length, whatever was tracked
+// (a part that left the frame leaves no evidence in it; the jump's arms).
 void ApplyKinematicPrior(const Eigen::MatrixXd& key_a, const Eigen::MatrixXd& key_b,
                          const std::vector<Eigen::VectorXd>& confidence,
-                         std::vector<Eigen::MatrixXd>* points);
+                         std::vector<Eigen::MatrixXd>* points,
+                         const Eigen::Vector2d& frame_size = Eigen::Vector2d::Zero());
 
 }  // namespace toonstyle::tracking

@@ -705,7 +705,8 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
           conf[f](j) = result.sequence.confidence(lo + f, j);
         }
       }
-      ApplyKinematicPrior(keys[i].points, keys[i + 1].points, conf, &pts);
+      ApplyKinematicPrior(keys[i].points, keys[i + 1].points, conf, &pts,
+                          Eigen::Vector2d(clip.frames[0].cols, clip.frames[0].rows));
       for (int f = 1; f < T; ++f)
         for (int j = 0; j < kNumJoints; ++j) result.sequence.set(lo + f, j, Point(pts[f], j));
     }

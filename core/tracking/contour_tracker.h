@@ -38,7 +38,10 @@
 //   5. the bone-length prior (kinematic_prior; ApplyKinematicPrior in
 //      contour_keypoints.h): each limb joint and the head keep their
 //      direction from the parent joint, their length pulled to the bone's
-//      length interpolated between the keyframes by 1 - confidence.
+//      length interpolated between the keyframes by 1 - confidence; a
+//      joint that its bone's angle (interpolated between the keyframes
+//      against the upper bone or the torso) puts outside the frame goes
+//      there (a part that left the frame has no evidence in it).
 // Frames before the first or after the last keyframe get the one-sided
 // propagation of step 1 (no solve: nothing fixes the other end).
 // Confidence of a tracked point: 1 / (1 + (d / (0.05 h))^2) with d the

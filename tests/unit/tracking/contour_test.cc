@@ -540,6 +540,50 @@ TEST(ContourKeypoints, BoneLengthPriorKeepsConfidentAndMissingPoints) {
   EXPECT_NE(out[1].row(Index(Joint::kLElbow)), points[1].row(Index(Joint::kLElbow)));
 }
 
+TEST(ContourKeypoints, BoneLengthPriorSendsJointsThatLeftTheFrameWhereTheirAnglesPutThem) {
+  constexpr double kTolerance = 1e-9;
+  // A figure at the top of a 200 x 200 frame with its right arm raised out
+  // of it: upper arm straight up at both keyframes (elbow at y = -10),
+  // forearm turning from up-left to up-right against it; in between the
+  // tracker lost the arm (left it inside the frame, with low confidence).
+  Eigen::MatrixXd ka = Eigen::MatrixXd::Constant(kNumJoints, 2, std::nan(""));
+  auto set = [](Eigen::MatrixXd* p, Joint j, double x, double y) { p->row(Index(j)) << x, y; };
+  set(&ka, Joint::kPelvis, 100, 80);
+  set(&ka, Joint::kNeck, 100, 30);
+  set(&ka, Joint::kRShoulder, 110, 30);
+  set(&ka, Joint::kRElbow, 110, -10);
+  set(&ka, Joint::kRWrist, 110 - 14.142, -10 - 14.142);
+  Eigen::MatrixXd kb = ka;
+  set(&kb, Joint::kRWrist, 110 + 14.142, -10 - 14.142);
+  const int T = 4;
+  std::vector<Eigen::MatrixXd> points(T + 1, ka);
+  points[T] = kb;
+  for (int f = 1; f < T; ++f) {
+    set(&points[f], Joint::kRElbow, 112, 40);  // left behind, inside the frame
+    set(&points[f], Joint::kRWrist, 114, 55);
+  }
+  const std::vector<Eigen::VectorXd> confidence(T + 1, Eigen::VectorXd::Constant(kNumJoints, 0.05));
+  std::vector<Eigen::MatrixXd> out = points;
+  ApplyKinematicPrior(ka, kb, confidence, &out, Eigen::Vector2d(200, 200));
+  for (int f = 1; f < T; ++f) {
+    const double tau = static_cast<double>(f) / T;
+    const Eigen::Vector2d elbow = out[f].row(Index(Joint::kRElbow)).transpose();
+    EXPECT_NEAR((elbow - Eigen::Vector2d(110, -10)).norm(), 0.0, kTolerance) << "frame " << f;
+    // The forearm turns from -135 to -45 degrees (image angles) at 20 px.
+    const double a = (-135 + 90 * tau) * M_PI / 180;
+    const Eigen::Vector2d wrist = elbow + 20 * Eigen::Vector2d(std::cos(a), std::sin(a));
+    EXPECT_LT((out[f].row(Index(Joint::kRWrist)).transpose() - wrist).norm(), 1e-3) << "frame " << f;
+  }
+  // Without the frame's size only the length prior acts: the direction of
+  // the tracked point is kept.
+  std::vector<Eigen::MatrixXd> plain = points;
+  ApplyKinematicPrior(ka, kb, confidence, &plain);
+  const Eigen::Vector2d shoulder(110, 30);
+  const Eigen::Vector2d before = points[2].row(Index(Joint::kRElbow)).transpose() - shoulder;
+  const Eigen::Vector2d after = plain[2].row(Index(Joint::kRElbow)).transpose() - shoulder;
+  EXPECT_NEAR(after.normalized().dot(before.normalized()), 1.0, kTolerance);
+}
+
 TEST(ContourTracker, ForearmHiddenByABoxStaysAtItsBoneLength) {
   const int T = 12;
   Clip clip;
@@ -609,9 +653,12 @@ TEST(ContourTracker, HeadLeavingTheFrameAtAKeyframeMovesWithTheTorso) {
     k.points = truth[f];
     a.keyframes.push_back(k);
   }
-  auto head_error = [&](bool fallback) {
+  auto head_error = [&](bool fallback, bool prior) {
     ContourOptions o;
     o.rigid_fallback = fallback;
+    // The bone-length prior sends a head that left the frame where its
+    // angle puts it, which hides what the fallback does: off for that.
+    o.kinematic_prior = prior;
     auto result = MakeContourTracker(o)->Track(clip, a);
     EXPECT_TRUE(result.ok()) << result.status();
     double e = 0;
@@ -619,9 +666,10 @@ TEST(ContourTracker, HeadLeavingTheFrameAtAKeyframeMovesWithTheTorso) {
     return e / (T - 1);
   };
   constexpr double kHeadTolerance = 5.0;  // px, about a third of the head's radius
-  const double with = head_error(true), without = head_error(false);
+  const double with = head_error(true, false), without = head_error(false, false);
   EXPECT_LT(with, kHeadTolerance) << "without the fallback " << without << " px";
   EXPECT_LT(with, 0.6 * without);
+  EXPECT_LT(head_error(true, true), kHeadTolerance) << "the defaults";
 }
 
 TEST(ContourLimb, UserOutlinesAreOrientedProximalToDistalCurveZeroOnPlusN) {
