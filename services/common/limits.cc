@@ -50,6 +50,72 @@ absl::Status TakeLimitFlag(std::vector<std::string>& args, const std::string& na
   return absl::OkStatus();
 }
 
+namespace {
+
+int64_t BigEndian(absl::string_view b, size_t at, int n) {
+  uint32_t v = 0;
+  for (int i = 0; i < n; ++i) v = (v << 8) | static_cast<unsigned char>(b[at + i]);
+  return v;
+}
+
+// Width and height from a JPEG's first SOF segment; false when not found.
+bool JpegSize(absl::string_view b, int64_t* width, int64_t* height) {
+  size_t p = 2;
+  while (p + 4 <= b.size()) {
+    if (static_cast<unsigned char>(b[p]) != 0xFF) return false;
+    const int marker = static_cast<unsigned char>(b[p + 1]);
+    if (marker == 0xFF) {  // fill byte
+      ++p;
+      continue;
+    }
+    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD8)) {  // no length
+      p += 2;
+      continue;
+    }
+    const int64_t length = BigEndian(b, p + 2, 2);
+    const bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 &&
+                     marker != 0xCC;
+    if (sof) {
+      if (p + 9 > b.size()) return false;
+      *height = BigEndian(b, p + 5, 2);
+      *width = BigEndian(b, p + 7, 2);
+      return true;
+    }
+    if (marker == 0xD9 || marker == 0xDA || length < 2) return false;  // scan before any SOF
+    p += 2 + static_cast<size_t>(length);
+  }
+  return false;
+}
+
+}  // namespace
+
+absl::Status CheckEncodedImageSize(absl::string_view field, absl::string_view bytes,
+                                   int max_side, absl::string_view flag) {
+  int64_t width = 0, height = 0;
+  static constexpr absl::string_view kPng("\x89PNG\r\n\x1a\n", 8);
+  if (bytes.substr(0, 8) == kPng) {
+    if (bytes.size() < 24 || bytes.substr(12, 4) != "IHDR") {
+      return absl::InvalidArgumentError(absl::StrCat(field, ": truncated PNG header"));
+    }
+    width = BigEndian(bytes, 16, 4);
+    height = BigEndian(bytes, 20, 4);
+  } else if (bytes.size() >= 2 && static_cast<unsigned char>(bytes[0]) == 0xFF &&
+             static_cast<unsigned char>(bytes[1]) == 0xD8) {
+    if (!JpegSize(bytes, &width, &height)) {
+      return absl::InvalidArgumentError(absl::StrCat(field, ": JPEG without a frame header"));
+    }
+  } else {
+    return absl::OkStatus();
+  }
+  if (width > max_side || height > max_side) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "%s: a %d x %d image is over %s limit of %d pixels a side%s", field, width, height,
+        flag.empty() ? "the" : "this server's", max_side,
+        flag.empty() ? std::string() : absl::StrCat(" (--", flag, ")")));
+  }
+  return absl::OkStatus();
+}
+
 ConcurrencySlot::ConcurrencySlot(std::atomic<int>* in_use, int limit)
     : in_use_(in_use), limit_(limit) {
   int n = in_use_->load();

@@ -46,6 +46,15 @@ absl::Status TakeLimitFlag(std::vector<std::string>& args, const std::string& na
 absl::Status TakeLimitFlag(std::vector<std::string>& args, const std::string& name,
                            int min, int max, int* out);
 
+// The width and height a PNG or JPEG declares in its header, read without
+// decoding (a 100-byte PNG may declare 60000 x 60000 and make a decoder
+// allocate 10 GB). InvalidArgument "<field>: ..." for a truncated header;
+// ResourceExhausted when a side is over `max_side`, naming `flag` (may be
+// empty for a fixed limit). Other formats pass (the decoder judges them;
+// their size is checked after decoding).
+absl::Status CheckEncodedImageSize(absl::string_view field, absl::string_view bytes,
+                                   int max_side, absl::string_view flag);
+
 // One of at most `limit` calls at once (e.g. renders): taken on
 // construction when fewer than `limit` are in use, given back on
 // destruction. A call that gets none is refused, not queued, so a burst of

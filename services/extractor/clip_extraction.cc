@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/tracking/video_clip.h"
+#include "services/common/limits.h"
 
 namespace toonstyle::service {
 
@@ -78,6 +79,12 @@ absl::Status ClipExtraction::AcceptFrame(const std::string& bytes) {
   if (index >= limits_.max_frames) {
     return absl::ResourceExhaustedError(
         absl::StrFormat("clip has more than %d frames (--max_frames)", limits_.max_frames));
+  }
+  // The declared size before decoding: a tiny file may declare a huge image.
+  if (auto st = CheckEncodedImageSize(absl::StrFormat("frame %d", index), bytes,
+                                      limits_.max_side, "max_side");
+      !st.ok()) {
+    return st;
   }
   cv::Mat image;
   if (!bytes.empty()) {

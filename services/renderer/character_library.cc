@@ -5,6 +5,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/deform/character.h"
 #include "core/store/names.h"
+#include "services/common/limits.h"
 
 namespace toonstyle::service {
 namespace {
@@ -57,6 +58,13 @@ absl::StatusOr<v1::CharacterInfo> CharacterLibrary::Put(const v1::Character& pro
                                                         bool replace) {
   // The name first: a bad one needs no 100 ms of meshing to be refused.
   if (absl::Status st = store::ValidateName("character.name", proto.name()); !st.ok()) return st;
+  // The declared sizes before decoding (core/deform's own limit).
+  for (auto [field, bytes] : {std::pair{"character.texture_png", &proto.texture_png()},
+                              std::pair{"character.mask_png", &proto.mask_png()}}) {
+    if (auto st = CheckEncodedImageSize(field, *bytes, deform::kMaxCharacterSide, ""); !st.ok()) {
+      return st;
+    }
+  }
   const std::vector<double> rest(proto.rest_points().begin(), proto.rest_points().end());
   absl::StatusOr<deform::Character> c = deform::CharacterFromImages(
       proto.name(), proto.texture_png(), proto.mask_png(), rest, proto.char_cfg_yaml());

@@ -27,6 +27,8 @@ std::string Usage() {
          "                         (env TOONSTYLE_DATA_DIR; default ./toonstyle-data)\n"
          "Per-request limits (over one: RESOURCE_EXHAUSTED naming the flag):\n"
          "  --max_side=N           panel width/height in pixels (default 4096)\n"
+         "  --max_image_side=N     side of a background or character image sent in\n"
+         "                         (default 8192)\n"
          "  --max_panels=N         panels in one render (default 8)\n"
          "  --max_panel_frames=N   longest panel's frames x panels (default 100000)\n"
          "  --max_frame_side=N     composed frame (panels side by side) width/height\n"
@@ -54,6 +56,7 @@ int main(int argc, char** argv) {
   int64_t panel_frames = limits.max_panel_frames;
   for (absl::Status st :
        {TakeLimitFlag(args, "max_side", 16, kMaxRenderSide, &limits.max_side),
+        TakeLimitFlag(args, "max_image_side", 16, 1 << 16, &limits.max_image_side),
         TakeLimitFlag(args, "max_panels", 1, 64, &limits.max_panels),
         TakeLimitFlag(args, "max_panel_frames", int64_t{1}, int64_t{1} << 40, &panel_frames),
         TakeLimitFlag(args, "max_frame_side", 16, kMaxRenderSide, &limits.max_frame_side),

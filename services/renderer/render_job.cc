@@ -110,6 +110,11 @@ absl::StatusOr<raster::SkeletonRenderOptions> RenderOptionsFromRequest(
   o.background_color = *color;
   if (!style.background_png().empty()) {
     const std::string& png = style.background_png();
+    if (auto st = CheckEncodedImageSize("style.background_png", png, limits.max_image_side,
+                                        "max_image_side");
+        !st.ok()) {
+      return st;
+    }
     std::vector<uchar> buf(png.begin(), png.end());
     o.background = cv::imdecode(buf, cv::IMREAD_UNCHANGED);
     if (o.background.empty() || o.background.depth() != CV_8U) {
@@ -324,6 +329,13 @@ absl::Status RunRender(const v1::RenderRequest& request,
   if (!request.character_name().empty() || !request.character().texture_png().empty()) {
     // The drawn character does every panel's motion (issue 8): sent, or
     // stored and resolved (cached) by name.
+    for (auto [field, bytes] : {std::pair{"character.texture_png", &request.character().texture_png()},
+                                std::pair{"character.mask_png", &request.character().mask_png()}}) {
+      if (auto st = CheckEncodedImageSize(field, *bytes, limits.max_image_side, "max_image_side");
+          !st.ok()) {
+        return st;
+      }
+    }
     absl::StatusOr<std::shared_ptr<const deform::CharacterDeformer>> deformer =
         request.character_name().empty() ? CharacterFromRequest(request.character())
                                          : resolve_character(request.character_name());

@@ -42,6 +42,9 @@ inline constexpr int kMaxRenderSide = 16384;
 struct RenderLimits {
   // Largest panel width or height, pixels (--max_side).
   int max_side = 4096;
+  // Largest side of an image sent in (style.background_png, a character's
+  // texture and mask), read from its header before decoding (--max_image_side).
+  int max_image_side = 8192;
   // Most panels in one request (sequence + panels) (--max_panels).
   int max_panels = 8;
   // Most frames * panels one request may draw (--max_panel_frames).

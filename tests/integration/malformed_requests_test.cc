@@ -220,6 +220,15 @@ v1::ClipChunk Header(int width = 0, const std::string& tracker = "") {
   return c;
 }
 
+// The first bytes of a PNG declaring w x h: a decompression bomb's header.
+std::string PngHeader(uint32_t w, uint32_t h) {
+  std::string s("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR", 16);
+  for (uint32_t v : {w, h}) {
+    for (int shift = 24; shift >= 0; shift -= 8) s.push_back(static_cast<char>((v >> shift) & 0xFF));
+  }
+  return s + std::string("\x08\x06\0\0\0", 5) + std::string(64, '\0');
+}
+
 v1::ClipChunk Frame(const std::string& bytes) {
   v1::ClipChunk c;
   c.set_frame(bytes);
@@ -359,6 +368,9 @@ std::vector<Case> Corpus() {
   add("clip frame that is not an image",
       [](Stubs& s) { return ExtractStatus(s, {Header(), Frame("not a png")}); }, kInvalid,
       "cannot decode");
+  add("clip frame declaring 60000 x 60000",
+      [](Stubs& s) { return ExtractStatus(s, {Header(), Frame(PngHeader(60000, 60000))}); },
+      kExhausted, "--max_side");
   add("clip stream with only a header", [](Stubs& s) { return ExtractStatus(s, {Header()}); },
       kInvalid, "no frame and no video_chunk");
   add("clip with an empty chunk",
@@ -654,6 +666,13 @@ std::vector<Case> Corpus() {
         return Render(s, [](auto* r) { r->mutable_style()->set_background_png("garbage"); });
       },
       kInvalid, "background_png");
+  add("render a background declaring 60000 x 60000",
+      [](Stubs& s) {
+        return Render(s, [](auto* r) {
+          r->mutable_style()->set_background_png(PngHeader(60000, 60000));
+        });
+      },
+      kExhausted, "--max_image_side");
   add("render scale NaN",
       [](Stubs& s) { return Render(s, [](auto* r) { r->mutable_style()->set_scale(kNaN); }); },
       kInvalid, "style.scale");
@@ -708,6 +727,15 @@ std::vector<Case> Corpus() {
         return Unary(&v1::Renderer::Stub::PutCharacter, s.renderer.get(), req);
       },
       kInvalid, "character");
+  add("put a character whose texture declares 60000 x 60000",
+      [](Stubs& s) {
+        v1::PutCharacterRequest req;
+        req.mutable_character()->set_name("bomb");
+        req.mutable_character()->set_texture_png(PngHeader(60000, 60000));
+        req.mutable_character()->set_mask_png(PngHeader(60000, 60000));
+        return Unary(&v1::Renderer::Stub::PutCharacter, s.renderer.get(), req);
+      },
+      kExhausted, "character.texture_png");
   add("get an unknown character",
       [](Stubs& s) {
         v1::GetCharacterRequest req;

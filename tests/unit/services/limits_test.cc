@@ -76,6 +76,36 @@ TEST(Limits, ConcurrencySlotsAreBoundedAndGivenBack) {
   EXPECT_TRUE(d.status("Render", "renders", "max_renders").ok());
 }
 
+// The first bytes of a PNG declaring w x h (no pixel data: never decoded).
+std::string PngHeader(uint32_t w, uint32_t h) {
+  std::string s("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR", 16);
+  for (uint32_t v : {w, h}) {
+    for (int shift = 24; shift >= 0; shift -= 8) s.push_back(static_cast<char>((v >> shift) & 0xFF));
+  }
+  return s + std::string("\x08\x06\0\0\0", 5);
+}
+
+TEST(Limits, EncodedImageSizeIsReadFromTheHeaderBeforeDecoding) {
+  EXPECT_TRUE(CheckEncodedImageSize("frame 0", PngHeader(640, 480), 8192, "max_side").ok());
+  ExpectStatus(CheckEncodedImageSize("frame 3", PngHeader(60000, 60000), 8192, "max_side"),
+               absl::StatusCode::kResourceExhausted,
+               "frame 3: a 60000 x 60000 image is over this server's limit of 8192 pixels a "
+               "side (--max_side)");
+  ExpectStatus(CheckEncodedImageSize("t", PngHeader(4294967295u, 1), 8192, ""),
+               absl::StatusCode::kResourceExhausted, "4294967295 x 1 image is over the limit");
+  ExpectStatus(CheckEncodedImageSize("t", PngHeader(1, 1).substr(0, 20), 8192, "x"),
+               absl::StatusCode::kInvalidArgument, "t: truncated PNG header");
+  // JPEG: an APP0 segment, then SOF0 declaring 9000 x 100 (height first).
+  const std::string jpeg("\xFF\xD8\xFF\xE0\x00\x04" "ab\xFF\xC0\x00\x11\x08\x00\x64\x23\x28", 17);
+  ExpectStatus(CheckEncodedImageSize("bg", jpeg, 8192, "max_image_side"),
+               absl::StatusCode::kResourceExhausted, "a 9000 x 100 image");
+  EXPECT_TRUE(CheckEncodedImageSize("bg", jpeg, 9000, "max_image_side").ok());
+  ExpectStatus(CheckEncodedImageSize("bg", jpeg.substr(0, 8), 8192, "x"),
+               absl::StatusCode::kInvalidArgument, "JPEG without a frame header");
+  // Not PNG or JPEG: left to the decoder.
+  EXPECT_TRUE(CheckEncodedImageSize("x", "GIF89a", 16, "x").ok());
+}
+
 // A render request claiming `frames` frames (no points: the budget is
 // checked from the numbers before anything is converted).
 v1::RenderRequest Claimed(int frames, int side, int panels) {
