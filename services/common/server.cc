@@ -17,6 +17,7 @@
 #include <fstream>
 
 #include "absl/strings/str_cat.h"
+#include "services/common/deadline.h"
 
 namespace toonstyle::service {
 
@@ -115,13 +116,25 @@ absl::Status RunServer(const ServerOptions& options,
   int sig = 0;
   while (sigwait(&stop_signals, &sig) != 0) {
   }
+  // The grace period counts from the signal, background work included.
+  const auto start = std::chrono::steady_clock::now();
+  const auto deadline = std::chrono::system_clock::now() +
+                        std::chrono::milliseconds(options.grace_period_ms);
   logger->info("event=draining signal={} grace_ms={}",
                sig == SIGTERM ? "SIGTERM" : "SIGINT", options.grace_period_ms);
   set_health(false);
-  if (before_shutdown) before_shutdown();
-  const auto start = std::chrono::steady_clock::now();
-  server->Shutdown(std::chrono::system_clock::now() +
-                   std::chrono::milliseconds(options.grace_period_ms));
+  // Long handlers (renders, tracking, watches) see it at their next
+  // CheckAlive and return UNAVAILABLE "server shutting down" at once,
+  // instead of running on until gRPC cancels them at the deadline.
+  BeginShutdown();
+  if (before_shutdown) {
+    before_shutdown();
+    logger->info("event=background_stopped ms={}",
+                 std::chrono::duration_cast<std::chrono::milliseconds>(
+                     std::chrono::steady_clock::now() - start)
+                     .count());
+  }
+  server->Shutdown(deadline);
   server->Wait();
   const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(
                       std::chrono::steady_clock::now() - start)

@@ -6,8 +6,10 @@
 //   3. mark "" and every registered service SERVING, write the port file;
 //   4. wait for SIGTERM/SIGINT (sigwait on a blocked set, so no work runs in
 //      a signal handler);
-//   5. mark everything NOT_SERVING, run `before_shutdown` (e.g. stop
-//      background jobs), Shutdown(now + grace) and return OK.
+//   5. mark everything NOT_SERVING, BeginShutdown() (deadline.h: long
+//      handlers stop at their next CheckAlive with UNAVAILABLE "server
+//      shutting down"), run `before_shutdown` (e.g. cancel training jobs),
+//      Shutdown(signal time + grace) and return OK.
 // Lifecycle events are logged at info as key=value pairs.
 //
 // Thread-safety: call once per process, from the main thread, before any

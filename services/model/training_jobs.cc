@@ -152,7 +152,7 @@ void TrainingJobs::Shutdown() {
       job->cancel = true;
       if (job->snap.state == JobState::kQueued) {
         job->snap.state = JobState::kCancelled;
-        job->snap.message = "service shutting down";
+        job->snap.message = "server shutting down";
         ++job->snap.sequence;
         changed.push_back(job);
       }
@@ -293,7 +293,9 @@ void TrainingJobs::WorkerLoop() {
       } else if (job->cancel.load() ||
                  result.status().code() == absl::StatusCode::kCancelled) {
         s.state = JobState::kCancelled;
-        s.message = stopping_ ? "service shutting down" : "cancelled";
+        s.message = stopping_ ? absl::StrCat("server shutting down (stopped in stage ", s.stage,
+                                             " at iteration ", s.iteration, ")")
+                              : "cancelled";
       } else {
         s.state = JobState::kFailed;
         s.message = std::string(result.status().message());

@@ -27,8 +27,10 @@ grpc::Status RendererService::Render(
   if (characters_ != nullptr) {
     resolve = [this](const std::string& name) { return characters_->Resolve(name); };
   }
-  const absl::Status status =
-      RunRender(*request, limits_, sink, CancelledFn(context), resolve);
+  absl::Status status = RunRender(*request, limits_, sink, CancelledFn(context), resolve);
+  if (absl::IsCancelled(status) && ShuttingDown()) {
+    status = ShutdownStatus(std::string(status.message()));  // UNAVAILABLE: retry elsewhere
+  }
   const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(
                       std::chrono::steady_clock::now() - start)
                       .count();

@@ -1,18 +1,24 @@
 // Integration, issue 10 "state that survives": the real service binaries
 // killed and restarted. Training jobs outlive a kill -9 of the model
-// service (reported failed with their last progress, ids never reused).
+// service (reported failed with their last progress, ids never reused);
+// SIGTERM stops a long render and a training at once with a clear status
+// and the processes exit within the grace period.
 #include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <iostream>
 #include <thread>
+#include <vector>
 
 #include "core/sample/motion_generator.h"
 #include "services/common/convert.h"
 #include "tests/integration/cluster.h"
 #include "toonstyle/v1/model.grpc.pb.h"
+#include "toonstyle/v1/renderer.grpc.pb.h"
 
 namespace toonstyle::testing {
 namespace {
@@ -158,6 +164,79 @@ TEST(StateSurvives, JobKilledMidTrainingIsFailedAfterRestartAndIdsAreNotReused) 
   EXPECT_EQ(WaitForJob(model.get(), next.job().id()).state(), v1::JOB_STATE_SUCCEEDED);
   const auto codes = cluster.Stop();
   for (const auto& [name, code] : codes) EXPECT_EQ(code, 0) << name << cluster.Logs(name);
+  if (!HasFailure()) fs::remove_all(cluster.work());
+}
+
+TEST(StateSurvives, SigtermStopsALongRenderAndATrainingWithinTheGracePeriod) {
+  ServiceCluster cluster(WorkDir("sigterm"));  // services run with --grace_ms=3000
+  std::string error;
+  ASSERT_TRUE(cluster.Start(&error)) << error;
+  auto model = v1::ModelService::NewStub(cluster.Channel("model"));
+  auto renderer = v1::Renderer::NewStub(cluster.Channel("renderer"));
+  AddSampleDataset(model.get());
+  v1::StartTrainingResponse training;
+  ASSERT_TRUE(Call(&v1::ModelService::Stub::StartTraining, model.get(), Training(20000),
+                   &training).ok());
+
+  // A render of 20,000 frames: far longer than the grace period.
+  auto lib = sample::GenerateSampleLibrary({});
+  ASSERT_TRUE(lib.ok());
+  SkeletonSequence seq = (*lib)[0];
+  const Eigen::MatrixXd clip = seq.points;
+  const int frames = 20000;
+  seq.points.resize(frames, clip.cols());
+  for (int f = 0; f < frames; ++f) seq.points.row(f) = clip.row(f % clip.rows());
+  seq.confidence = Eigen::MatrixXd::Ones(frames, seq.confidence.cols() ? seq.confidence.cols() : 17);
+  v1::RenderRequest req;
+  *req.mutable_sequence() = service::ToProto(seq);
+  req.set_format(v1::OUTPUT_FORMAT_MP4);
+  req.mutable_style()->set_width(320);
+  req.mutable_style()->set_height(320);
+  std::atomic<int> frames_done{0};
+  grpc::Status render_status;
+  std::thread render([&] {
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(300));
+    auto reader = renderer->Render(&ctx, req);
+    v1::RenderChunk chunk;
+    while (reader->Read(&chunk)) frames_done = chunk.frames_done();
+    render_status = reader->Finish();
+  });
+  const auto deadline = Clock::now() + std::chrono::seconds(60);
+  while ((frames_done < 10 || GetJob(model.get(), training.job().id()).total_iterations() < 10) &&
+         Clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_GE(frames_done.load(), 10) << "the render did not start";
+
+  const auto sigterm = Clock::now();
+  const auto codes = cluster.Stop(/*timeout_s=*/20);
+  const double stop_s = std::chrono::duration<double>(Clock::now() - sigterm).count();
+  render.join();
+  for (const auto& [name, code] : codes) EXPECT_EQ(code, 0) << name << cluster.Logs(name);
+  // The render and the training stop at once; gRPC itself may hold the exit
+  // up to the grace deadline, counted from the signal, while an idle client
+  // connection (this test's) has not acknowledged the shutdown's GOAWAY ping.
+  // Before, the render ran to the deadline and the exit came after it.
+  EXPECT_LT(stop_s, 3.0 + 0.3) << "the services did not exit within the 3 s grace "
+                                  "period; logs:\n"
+                               << cluster.Logs("extractor") << cluster.Logs("model")
+                               << cluster.Logs("renderer");
+  std::cout << "stop after SIGTERM: " << stop_s << " s\n";
+  EXPECT_LT(frames_done.load(), frames);
+  EXPECT_EQ(render_status.error_code(), grpc::StatusCode::UNAVAILABLE)
+      << render_status.error_message();
+  EXPECT_NE(render_status.error_message().find("server shutting down"), std::string::npos)
+      << render_status.error_message();
+
+  // The training was cancelled, and its record says why.
+  ASSERT_TRUE(cluster.Start(&error)) << error;
+  model = v1::ModelService::NewStub(cluster.Channel("model"));
+  const v1::Job job = GetJob(model.get(), training.job().id());
+  EXPECT_EQ(job.state(), v1::JOB_STATE_CANCELLED) << job.message();
+  EXPECT_NE(job.message().find("server shutting down"), std::string::npos) << job.message();
+  EXPECT_GT(job.total_iterations(), 0);
+  cluster.Stop();
   if (!HasFailure()) fs::remove_all(cluster.work());
 }
 
