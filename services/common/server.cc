@@ -81,6 +81,11 @@ absl::Status RunServer(const ServerOptions& options,
   int selected_port = 0;
   builder.AddListeningPort(options.address, grpc::InsecureServerCredentials(),
                            &selected_port);
+  // No SO_REUSEPORT: with it gRPC clones the listener for its second poller
+  // and, for port 0, binds the clone to a second ephemeral port that no port
+  // file names (and a second server on a fixed port would start silently
+  // and split the connections).
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);
   builder.SetMaxSendMessageSize(options.max_message_bytes);
   if (options.threads > 0) {

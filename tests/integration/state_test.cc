@@ -2,13 +2,17 @@
 // killed and restarted. Training jobs outlive a kill -9 of the model
 // service (reported failed with their last progress, ids never reused);
 // SIGTERM stops a long render and a training at once with a clear status
-// and the processes exit within the grace period.
+// and the processes exit within the grace period; with port 0 a server
+// listens on the one port its port file names.
 #include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
 #include <filesystem>
 #include <iostream>
 #include <thread>
@@ -237,6 +241,50 @@ TEST(StateSurvives, SigtermStopsALongRenderAndATrainingWithinTheGracePeriod) {
   EXPECT_NE(job.message().find("server shutting down"), std::string::npos) << job.message();
   EXPECT_GT(job.total_iterations(), 0);
   cluster.Stop();
+  if (!HasFailure()) fs::remove_all(cluster.work());
+}
+
+// TCP ports `pid` listens on: its socket inodes matched against the
+// LISTEN rows (state 0A) of /proc/net/tcp and tcp6.
+std::set<int> ListeningPorts(pid_t pid) {
+  std::set<std::string> inodes;
+  const fs::path fds = fs::path("/proc") / std::to_string(pid) / "fd";
+  for (const auto& e : fs::directory_iterator(fds)) {
+    std::error_code ec;
+    const std::string target = fs::read_symlink(e.path(), ec).string();
+    if (!ec && target.rfind("socket:[", 0) == 0) {
+      inodes.insert(target.substr(8, target.size() - 9));
+    }
+  }
+  std::set<int> ports;
+  for (const char* table : {"/proc/net/tcp", "/proc/net/tcp6"}) {
+    std::ifstream in(table);
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line)) {
+      std::istringstream row(line);
+      std::string slot, local, remote, state, queues, timer, retr, uid, timeout, inode;
+      row >> slot >> local >> remote >> state >> queues >> timer >> retr >> uid >> timeout >>
+          inode;
+      if (state == "0A" && inodes.count(inode)) {
+        ports.insert(std::stoi(local.substr(local.find(':') + 1), nullptr, 16));
+      }
+    }
+  }
+  return ports;
+}
+
+TEST(StateSurvives, WithPortZeroEachServerListensOnlyOnThePortInItsPortFile) {
+  ServiceCluster cluster(WorkDir("ports"));
+  std::string error;
+  ASSERT_TRUE(cluster.Start(&error)) << error;
+  for (const char* name : {"extractor", "model", "renderer"}) {
+    const ServiceProcess& p = cluster.service(name);
+    ASSERT_GT(p.port, 0) << name;
+    EXPECT_EQ(ListeningPorts(p.pid), std::set<int>{p.port}) << name;
+  }
+  const auto codes = cluster.Stop();
+  for (const auto& [name, code] : codes) EXPECT_EQ(code, 0) << name;
   if (!HasFailure()) fs::remove_all(cluster.work());
 }
 
