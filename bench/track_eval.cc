@@ -278,6 +278,14 @@ int main(int argc, char** argv) {
                                clip.frames[0].cols, height, spacing, run, s.mean_px, s.worst_px,
                                100 * s.mean_px / height, 100 * s.worst_px / height,
                                100 * s.frames_to_fix, s.fps);
+        if (!result->stage_seconds.empty() && run == "contour") {
+          // The last repeat's stages, ms per frame summed over the threads.
+          std::printf("    stages (ms/frame, thread time):");
+          for (const auto& [stage, seconds] : result->stage_seconds) {
+            std::printf(" %s %.2f;", stage.c_str(), 1e3 * seconds / n);
+          }
+          std::printf("\n");
+        }
         if (absl::GetFlag(FLAGS_per_joint)) {
           std::printf("    per joint:");
           for (int j = 0; j < kNumJoints; ++j)

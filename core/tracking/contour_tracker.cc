@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -48,6 +49,34 @@ void ParallelFor(int n, int threads, const std::function<void(int)>& fn) {
   }
   for (auto& th : pool) th.join();
 }
+
+// Seconds per stage, added to from several threads.
+class StageClock {
+ public:
+  template <typename Fn>
+  auto Time(const char* stage, Fn&& fn) {
+    const auto start = std::chrono::steady_clock::now();
+    struct Done {
+      StageClock* clock;
+      const char* stage;
+      std::chrono::steady_clock::time_point start;
+      ~Done() {
+        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::lock_guard<std::mutex> lock(clock->mu_);
+        clock->seconds_[stage] += s;
+      }
+    } done{this, stage, start};
+    return fn();
+  }
+  std::map<std::string, double> seconds() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return seconds_;
+  }
+
+ private:
+  mutable std::mutex mu_;
+  std::map<std::string, double> seconds_;
+};
 
 bool Finite(const Eigen::MatrixXd& points, int j) {
   return std::isfinite(points(j, 0)) && std::isfinite(points(j, 1));
@@ -391,6 +420,7 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
   // Features on demand, dropped once no later interval needs them.
   // Buffers of released frames are reused (fresh large allocations are
   // slow to fault in).
+  StageClock clock;
   std::vector<std::unique_ptr<FrameFeatures>> features(n), pool;
   auto ensure = [&](int lo, int hi) {
     std::vector<int> todo;
@@ -405,7 +435,7 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
       }
     }
     ParallelFor(static_cast<int>(todo.size()), options_.threads, [&](int i) {
-      ComputeFeaturesInto(clip.frames[todo[i]], features[todo[i]].get());
+      clock.Time("features", [&] { ComputeFeaturesInto(clip.frames[todo[i]], features[todo[i]].get()); });
     });
   };
   std::vector<const FrameFeatures*> view(n, nullptr);
@@ -491,7 +521,8 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
           if (kb) hints.end_shift = Shift(ka->points, kb->points, {LimbBones()[l].proximal, LimbBones()[l].distal});
           hints.body = &body_fwd;
           hints.anchors = &anchor_fwd;
-          const std::vector<Similarity> s = PropagateRegion(r, frames, 0, T, hints, &rms_fwd);
+          const std::vector<Similarity> s =
+              clock.Time("limb propagation", [&] { return PropagateRegion(r, frames, 0, T, hints, &rms_fwd); });
           for (int f = 0; f <= T; ++f) fwd[f] = Transform(la->curves, s[f]);
         }
         if (lb) {
@@ -500,7 +531,8 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
           if (ka) hints.end_shift = Shift(kb->points, ka->points, {LimbBones()[l].proximal, LimbBones()[l].distal});
           hints.body = &body_bwd;
           hints.anchors = &anchor_bwd;
-          const std::vector<Similarity> s = PropagateRegion(r, frames, T, 0, hints, &rms_bwd);
+          const std::vector<Similarity> s =
+              clock.Time("limb propagation", [&] { return PropagateRegion(r, frames, T, 0, hints, &rms_bwd); });
           for (int f = 0; f <= T; ++f) bwd[f] = Transform(lb->curves, s[f]);
         }
         std::vector<LimbCurves> solved(T + 1);
@@ -522,7 +554,7 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
             }
             problem->curves[0] = la->curves;
             problem->curves[T] = lb->curves;
-            return SolveInterval(options_.energy, problem).final_cost;
+            return clock.Time("solve", [&] { return SolveInterval(options_.energy, problem).final_cost; });
           };
           IntervalProblem problem;
           const double cost = solve(fwd, bwd, false, &problem);
@@ -533,10 +565,11 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
           std::vector<LimbCurves> sf, sb;
           std::vector<Eigen::Vector2d> distal;
           std::vector<std::array<double, 2>> search_spread;
-          if (options_.bone_search &&
-              SearchLimb(l, T, frames, ka, kb, anchor_fwd, anchor_bwd,
-                         parent >= 0 ? &searched_distal[parent] : nullptr, height, &sf, &sb, &distal,
-                         &search_spread)) {
+          if (options_.bone_search && clock.Time("bone search", [&] {
+                return SearchLimb(l, T, frames, ka, kb, anchor_fwd, anchor_bwd,
+                                  parent >= 0 ? &searched_distal[parent] : nullptr, height, &sf, &sb,
+                                  &distal, &search_spread);
+              })) {
             // Where the two guesses agree (every joint within 2% of the
             // height) they lead to the same minimum: one solve is enough.
             double apart = 0;
@@ -615,7 +648,7 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
         if (kb) hints.end_shift = Shift(ka->points, kb->points, group.chain);
         hints.search = group.body;
         hints.body = group.body ? nullptr : &body_fwd;
-        sa = PropagateRegion(*ra, frames, 0, T, hints, &rms_fwd);
+        sa = clock.Time("regions", [&] { return PropagateRegion(*ra, frames, 0, T, hints, &rms_fwd); });
         if (group.body) body_fwd = sa;
       }
       if (rb) {
@@ -623,7 +656,7 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
         if (ka) hints.end_shift = Shift(kb->points, ka->points, group.chain);
         hints.search = group.body;
         hints.body = group.body ? nullptr : &body_bwd;
-        sb = PropagateRegion(*rb, frames, T, 0, hints, &rms_bwd);
+        sb = clock.Time("regions", [&] { return PropagateRegion(*rb, frames, T, 0, hints, &rms_bwd); });
         if (group.body) body_bwd = sb;
       }
       // A keyframe whose region has no pixels (the head outside the frame)
@@ -705,12 +738,15 @@ absl::StatusOr<TrackResult> ContourTracker::Track(const Clip& clip, const Annota
           conf[f](j) = result.sequence.confidence(lo + f, j);
         }
       }
-      ApplyKinematicPrior(keys[i].points, keys[i + 1].points, conf, &pts,
-                          Eigen::Vector2d(clip.frames[0].cols, clip.frames[0].rows));
+      clock.Time("key points", [&] {
+        ApplyKinematicPrior(keys[i].points, keys[i + 1].points, conf, &pts,
+                            Eigen::Vector2d(clip.frames[0].cols, clip.frames[0].rows));
+      });
       for (int f = 1; f < T; ++f)
         for (int j = 0; j < kNumJoints; ++j) result.sequence.set(lo + f, j, Point(pts[f], j));
     }
   }
+  result.stage_seconds = clock.seconds();
   return result;
 }
 

@@ -50,6 +50,10 @@ struct TrackResult {
   // Per frame, the tracked limb outlines (contour tracker only; empty
   // otherwise), for overlays: each curve a polyline #samples by 2.
   std::vector<std::vector<Eigen::MatrixXd>> curves;
+  // Seconds per stage of the tracker (contour: "features", "limb
+  // propagation", "bone search", "solve", "regions", "key points"), summed
+  // over its worker threads, so they may add up to more than the wall time.
+  std::map<std::string, double> stage_seconds;
 };
 
 // Called with (frames done, frames total, stage name); false cancels
