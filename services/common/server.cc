@@ -1,25 +1,86 @@
 #include "services/common/server.h"
 
+#include <grpc/grpc.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <grpcpp/resource_quota.h>
 #include <grpcpp/security/server_credentials.h>
 #include <grpcpp/server.h>
 #include <grpcpp/server_builder.h>
+#include <grpcpp/support/server_interceptor.h>
 #include <signal.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "services/common/deadline.h"
 
 namespace toonstyle::service {
+namespace {
+
+// Counts the calls the server has started and not yet finished: one
+// interceptor per call, alive as long as the call is.
+class CallCounter final : public grpc::experimental::Interceptor {
+ public:
+  explicit CallCounter(std::atomic<int>* calls) : calls_(calls) { ++*calls_; }
+  ~CallCounter() override { --*calls_; }
+  void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
+    methods->Proceed();
+  }
+
+ private:
+  std::atomic<int>* calls_;
+};
+
+class CallCounterFactory final
+    : public grpc::experimental::ServerInterceptorFactoryInterface {
+ public:
+  explicit CallCounterFactory(std::atomic<int>* calls) : calls_(calls) {}
+  grpc::experimental::Interceptor* CreateServerInterceptor(
+      grpc::experimental::ServerRpcInfo*) override {
+    return new CallCounter(calls_);
+  }
+
+ private:
+  std::atomic<int>* calls_;
+};
+
+// Server::Shutdown(deadline) waits for the calls in flight, but also for
+// every connection to acknowledge the shutdown's GOAWAY ping, which an idle
+// client that is not polling its channel never does: the exit would come
+// at the deadline. So Shutdown runs on a helper thread while this one
+// watches the call count; once no call is left, the remaining (idle)
+// connections are closed with grpc_server_cancel_all_calls, as Shutdown
+// itself would do at the deadline.
+void ShutdownWhenIdle(grpc::Server* server, const std::atomic<int>& calls,
+                      std::chrono::system_clock::time_point deadline) {
+  std::atomic<bool> done{false};
+  std::thread shutdown([&] {
+    server->Shutdown(deadline);
+    done = true;
+  });
+  // Let Shutdown stop accepting calls first (cancel_all_calls is meant for
+  // after it; before, it would only drop connections that then reconnect).
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  while (!done && std::chrono::system_clock::now() < deadline) {
+    if (calls.load() == 0) {
+      grpc_server_cancel_all_calls(server->c_server());
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  shutdown.join();
+}
+
+}  // namespace
 
 std::shared_ptr<spdlog::logger> MakeServiceLogger(const std::string& name,
                                                   const std::string& level) {
@@ -94,6 +155,13 @@ absl::Status RunServer(const ServerOptions& options,
     builder.SetResourceQuota(quota);
   }
   for (const auto& s : services) builder.RegisterService(s.service);
+  std::atomic<int> calls{0};
+  {
+    std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>>
+        interceptors;
+    interceptors.push_back(std::make_unique<CallCounterFactory>(&calls));
+    builder.experimental().SetInterceptorCreators(std::move(interceptors));
+  }
 
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server || selected_port == 0) {
@@ -139,7 +207,7 @@ absl::Status RunServer(const ServerOptions& options,
                      std::chrono::steady_clock::now() - start)
                      .count());
   }
-  server->Shutdown(deadline);
+  ShutdownWhenIdle(server.get(), calls, deadline);
   server->Wait();
   const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(
                       std::chrono::steady_clock::now() - start)

@@ -9,7 +9,8 @@
 //   5. mark everything NOT_SERVING, BeginShutdown() (deadline.h: long
 //      handlers stop at their next CheckAlive with UNAVAILABLE "server
 //      shutting down"), run `before_shutdown` (e.g. cancel training jobs),
-//      Shutdown(signal time + grace) and return OK.
+//      Shutdown(signal time + grace), closing idle connections as soon as
+//      no call is in flight, and return OK.
 // Lifecycle events are logged at info as key=value pairs.
 //
 // Thread-safety: call once per process, from the main thread, before any

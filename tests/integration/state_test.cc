@@ -218,14 +218,12 @@ TEST(StateSurvives, SigtermStopsALongRenderAndATrainingWithinTheGracePeriod) {
   const double stop_s = std::chrono::duration<double>(Clock::now() - sigterm).count();
   render.join();
   for (const auto& [name, code] : codes) EXPECT_EQ(code, 0) << name << cluster.Logs(name);
-  // The render and the training stop at once; gRPC itself may hold the exit
-  // up to the grace deadline, counted from the signal, while an idle client
-  // connection (this test's) has not acknowledged the shutdown's GOAWAY ping.
-  // Before, the render ran to the deadline and the exit came after it.
-  EXPECT_LT(stop_s, 3.0 + 0.3) << "the services did not exit within the 3 s grace "
-                                  "period; logs:\n"
-                               << cluster.Logs("extractor") << cluster.Logs("model")
-                               << cluster.Logs("renderer");
+  // The render and the training stop at once, and no call is left to wait
+  // for (this test's idle connections do not hold the exit either). Before,
+  // the render ran to the deadline and the exit came after it.
+  EXPECT_LT(stop_s, 1.5) << "the services did not exit at once; logs:\n"
+                         << cluster.Logs("extractor") << cluster.Logs("model")
+                         << cluster.Logs("renderer");
   std::cout << "stop after SIGTERM: " << stop_s << " s\n";
   EXPECT_LT(frames_done.load(), frames);
   EXPECT_EQ(render_status.error_code(), grpc::StatusCode::UNAVAILABLE)
@@ -241,6 +239,52 @@ TEST(StateSurvives, SigtermStopsALongRenderAndATrainingWithinTheGracePeriod) {
   EXPECT_NE(job.message().find("server shutting down"), std::string::npos) << job.message();
   EXPECT_GT(job.total_iterations(), 0);
   cluster.Stop();
+  if (!HasFailure()) fs::remove_all(cluster.work());
+}
+
+TEST(StateSurvives, SigtermLetsAUnaryCallInFlightFinish) {
+  ServiceCluster cluster(WorkDir("drain"));
+  std::string error;
+  ASSERT_TRUE(cluster.Start(&error)) << error;
+  auto model = v1::ModelService::NewStub(cluster.Channel("model"));
+  AddSampleDataset(model.get());
+  v1::StartTrainingResponse started;
+  ASSERT_TRUE(Call(&v1::ModelService::Stub::StartTraining, model.get(), Training(20),
+                   &started).ok());
+  ASSERT_EQ(WaitForJob(model.get(), started.job().id()).state(), v1::JOB_STATE_SUCCEEDED);
+
+  // A translation of 20,000 frames (about 1 s here) is in flight when
+  // SIGTERM comes; it is answered, not cut.
+  auto lib = sample::GenerateSampleLibrary({});
+  ASSERT_TRUE(lib.ok());
+  SkeletonSequence seq = (*lib)[0];
+  const SkeletonSequence clip = seq;
+  const int frames = 20000;
+  seq.points.resize(frames, clip.points.cols());
+  seq.confidence.resize(clip.confidence.size() ? frames : 0, clip.confidence.cols());
+  for (int f = 0; f < frames; ++f) {
+    seq.points.row(f) = clip.points.row(f % clip.points.rows());
+    if (seq.confidence.size()) seq.confidence.row(f) = clip.confidence.row(f % clip.points.rows());
+  }
+  v1::TranslateRequest tr;
+  tr.set_model("m");
+  *tr.mutable_source() = service::ToProto(seq);
+  tr.set_target_character(lib->back().character);
+  grpc::Status translated;
+  v1::TranslateResponse trr;
+  double translate_s = 0;
+  std::thread call([&] {
+    const auto t0 = Clock::now();
+    translated = Call(&v1::ModelService::Stub::Translate, model.get(), tr, &trr);
+    translate_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  const auto codes = cluster.Stop();
+  call.join();
+  std::cout << "translate took " << translate_s << " s\n";
+  EXPECT_EQ(codes.at("model"), 0) << cluster.Logs("model");
+  EXPECT_TRUE(translated.ok()) << translated.error_message();
+  EXPECT_EQ(trr.sequence().num_frames(), frames);
   if (!HasFailure()) fs::remove_all(cluster.work());
 }
 
