@@ -17,7 +17,8 @@ toonstyle_add_test(toonstyle_services_test
     toonstyle::sample)
 
 # The model service library: the job queue on a real SQLite job store, the
-# cache of loaded and refused model versions; the shutdown flag.
+# cache of loaded and refused model versions; the shutdown flag; the request
+# limits (ModelLimits).
 toonstyle_add_test(toonstyle_model_service_test
-  SOURCES training_jobs_test.cc model_cache_test.cc shutdown_test.cc
+  SOURCES training_jobs_test.cc model_cache_test.cc shutdown_test.cc model_limits_test.cc
   DEPS toonstyle_model_lib toonstyle::store toonstyle::sample)
