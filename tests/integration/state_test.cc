@@ -211,7 +211,11 @@ TEST(StateSurvives, SigtermStopsALongRenderAndATrainingWithinTheGracePeriod) {
          Clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  ASSERT_GE(frames_done.load(), 10) << "the render did not start";
+  if (frames_done < 10) {  // stop first: the thread must not outlive the test
+    cluster.Stop();
+    render.join();
+    FAIL() << "the render did not start: " << render_status.error_message();
+  }
 
   const auto sigterm = Clock::now();
   const auto codes = cluster.Stop(/*timeout_s=*/20);
