@@ -766,6 +766,11 @@ bool ContourOptions::IsValid(std::string* error) const {
     if (!(w >= 0) || !std::isfinite(w)) return fail("energy weights must be finite and >= 0");
   }
   if (e.max_iterations < 0) return fail("energy.max_iterations must be >= 0");
+  if (bone.bins < 8 || bone.bins > 3600) return fail("bone.bins must be in [8, 3600]");
+  for (double v : {bone.truncation, bone.step_scale, bone.max_step}) {
+    if (!(v > 0) || !std::isfinite(v)) return fail("bone.truncation, step_scale and max_step must be finite and > 0");
+  }
+  if (!(bone.smoothness >= 0) || !std::isfinite(bone.smoothness)) return fail("bone.smoothness must be finite and >= 0");
   if (proposal.stations < 2) return fail("proposal.stations must be >= 2");
   if (!(proposal.start >= 0 && proposal.start < proposal.end && proposal.end <= 1)) {
     return fail("proposal.start and end must satisfy 0 <= start < end <= 1");

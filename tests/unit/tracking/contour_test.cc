@@ -4,6 +4,7 @@
 // the similarity region fit, the curve proposal on a drawn limb, and the
 // tracker end to end on a synthetic clip.
 #include <cmath>
+#include <functional>
 #include <random>
 #include <vector>
 
@@ -694,6 +695,16 @@ TEST(ContourTracker, RejectsBadOptionsAndHonoursCancellation) {
   std::string why;
   EXPECT_FALSE(bad.IsValid(&why));
   EXPECT_THAT(why, testing::HasSubstr("control_points"));
+  for (auto breaks : std::vector<std::function<void(BoneSearchOptions*)>>{
+           [](BoneSearchOptions* b) { b->bins = 4; }, [](BoneSearchOptions* b) { b->truncation = 0; },
+           [](BoneSearchOptions* b) { b->max_step = std::nan(""); },
+           [](BoneSearchOptions* b) { b->smoothness = -1; }}) {
+    ContourOptions o;
+    breaks(&o.bone);
+    why.clear();
+    EXPECT_FALSE(o.IsValid(&why));
+    EXPECT_THAT(why, testing::HasSubstr("bone."));
+  }
   Clip clip;
   for (int f = 0; f < 5; ++f) {
     cv::Mat img = Background(120, 120);
