@@ -46,3 +46,13 @@ add_executable(toonstyle-track-eval track_eval.cc)
 target_link_libraries(toonstyle-track-eval PRIVATE toonstyle::tracking toonstyle::io toonstyle::plot
   absl::flags absl::flags_parse absl::strings absl::str_format toonstyle::warnings)
 target_compile_options(toonstyle-track-eval PRIVATE -O3)
+
+# Every program here is built like the libraries it links: with the
+# sanitizers of a sanitizer build (TOONSTYLE_SANITIZERS). A binary mixing
+# instrumented and plain objects frees Eigen's aligned blocks through the
+# wrong allocator (toonstyle-eval aborted with AddressSanitizer bad-free in
+# io::ImportBvh; issue 10).
+get_property(toonstyle_bench_targets DIRECTORY PROPERTY BUILDSYSTEM_TARGETS)
+foreach(target IN LISTS toonstyle_bench_targets)
+  target_link_libraries(${target} PRIVATE toonstyle::sanitizers)
+endforeach()
