@@ -257,13 +257,13 @@ TEST(StateSurvives, SigtermLetsAUnaryCallInFlightFinish) {
                    &started).ok());
   ASSERT_EQ(WaitForJob(model.get(), started.job().id()).state(), v1::JOB_STATE_SUCCEEDED);
 
-  // A translation of 20,000 frames (about 1 s here) is in flight when
+  // A translation of 5,000 frames (about 0.25 s here) is in flight when
   // SIGTERM comes; it is answered, not cut.
   auto lib = sample::GenerateSampleLibrary({});
   ASSERT_TRUE(lib.ok());
   SkeletonSequence seq = (*lib)[0];
   const SkeletonSequence clip = seq;
-  const int frames = 20000;
+  const int frames = 5000;
   seq.points.resize(frames, clip.points.cols());
   seq.confidence.resize(clip.confidence.size() ? frames : 0, clip.confidence.cols());
   for (int f = 0; f < frames; ++f) {
@@ -282,10 +282,11 @@ TEST(StateSurvives, SigtermLetsAUnaryCallInFlightFinish) {
     translated = Call(&v1::ModelService::Stub::Translate, model.get(), tr, &trr);
     translate_s = std::chrono::duration<double>(Clock::now() - t0).count();
   });
-  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
   const auto codes = cluster.Stop();
   call.join();
   std::cout << "translate took " << translate_s << " s\n";
+  EXPECT_GT(translate_s, 0.05) << "finished before SIGTERM: nothing was in flight";
   EXPECT_EQ(codes.at("model"), 0) << cluster.Logs("model");
   EXPECT_TRUE(translated.ok()) << translated.error_message();
   EXPECT_EQ(trr.sequence().num_frames(), frames);
