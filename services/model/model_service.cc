@@ -44,6 +44,7 @@ void FillJob(const JobSnapshot& s, v1::Job* out) {
   out->set_message(s.message);
   out->set_version(s.version);
   out->set_total_iterations(s.total_iterations);
+  out->set_created_at(s.created_at);
 }
 
 void FillVersion(int64_t version, const nlohmann::json& meta, v1::ModelVersion* out) {

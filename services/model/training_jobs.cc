@@ -60,6 +60,7 @@ JobSnapshot FromRecord(const store::JobRecord& r) {
   s.objective = r.objective;
   s.message = r.message;
   s.version = r.version;
+  s.created_at = r.created_at;
   s.sequence = 1;
   return s;
 }
@@ -178,6 +179,7 @@ absl::StatusOr<JobSnapshot> TrainingJobs::Submit(JobSpec spec) {
   absl::StatusOr<store::JobRecord> record = store_->CreateJob(ToRecord(job->snap));
   if (!record.ok()) return record.status();
   job->snap.id = record->id;
+  job->snap.created_at = record->created_at;
   job->snap.state = JobState::kQueued;
   job->snap.sequence = 1;
   job->persisted_sequence = 1;

@@ -62,6 +62,7 @@ struct JobSnapshot {
   std::optional<nnsf::IterationRecord> point;
   std::string message;   // failure reason or summary
   int64_t version = 0;   // model version written, on success
+  std::string created_at;  // UTC, from the job store
   uint64_t sequence = 0; // bumps on every change
   bool terminal() const {
     return state == JobState::kSucceeded || state == JobState::kFailed ||

@@ -132,6 +132,8 @@ TEST(StateSurvives, JobKilledMidTrainingIsFailedAfterRestartAndIdsAreNotReused) 
   EXPECT_TRUE(std::isfinite(after.objective()) && after.objective() > 0) << after.objective();
   EXPECT_EQ(after.model(), "m");
   EXPECT_EQ(after.dataset(), "sample");
+  EXPECT_FALSE(after.created_at().empty());
+  EXPECT_EQ(after.created_at(), long_start.job().created_at());
 
   // History: the finished job is still there, as it was.
   const v1::Job done_after = GetJob(model.get(), done.id());

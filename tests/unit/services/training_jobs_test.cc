@@ -84,6 +84,7 @@ TEST_F(TrainingJobsTest, FinishedJobsAreStoredAndOutliveTheirTrainingJobs) {
     auto started = jobs->Submit(Spec());
     ASSERT_TRUE(started.ok()) << started.status();
     first_id = started->id;
+    EXPECT_FALSE(started->created_at.empty());
     const JobSnapshot done = WaitTerminal(*jobs, first_id);
     EXPECT_EQ(done.state, JobState::kSucceeded) << done.message;
     auto row = store_->jobs().GetJob(first_id);
@@ -103,6 +104,7 @@ TEST_F(TrainingJobsTest, FinishedJobsAreStoredAndOutliveTheirTrainingJobs) {
   EXPECT_EQ(old->state, JobState::kSucceeded);
   EXPECT_EQ(old->version, 7);
   EXPECT_EQ(old->spec.options.rank, 5);  // the options round-trip as JSON
+  EXPECT_EQ(old->created_at, store_->jobs().GetJob(first_id)->created_at);
   auto watched = jobs->WaitForChange(first_id, 0, std::chrono::milliseconds(10));
   ASSERT_TRUE(watched.ok());
   EXPECT_TRUE(watched->terminal());
