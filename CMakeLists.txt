@@ -33,3 +33,6 @@ if(PROJECT_IS_TOP_LEVEL)
     add_subdirectory(tests)
   endif()
 endif()
+
+# The Python client: stubs generated at build time, its pytest run a CTest test.
+add_subdirectory(clients/python)

@@ -15,6 +15,7 @@ PACKAGES=(
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev
   libgtest-dev libgmock-dev
   python3 python3-numpy ffmpeg
+  python3-grpcio python3-protobuf python3-pytest openssl
 )
 
 missing=()
