@@ -128,16 +128,26 @@ def cluster(tmp_path_factory):
     assert all(code == 0 for code in codes.values()), f"services exited with {codes}"
 
 
-@pytest.fixture(scope="session")
-def bandai():
-    """The Bandai-1 BVH folder of the shared data."""
-    path = os.path.join(shared_dir(), "data", "bandai1")
-    if not os.path.isdir(path):
+def shared_data(name):
+    path = os.path.join(shared_dir(), "data", name)
+    if not os.path.exists(path):
         reason = f"shared data not found at {path} (set TOONSTYLE_SHARED_DIR)"
         if os.environ.get("CI") == "true":
             pytest.fail(reason, pytrace=False)
         pytest.skip(reason)
     return path
+
+
+@pytest.fixture(scope="session")
+def bandai():
+    """The Bandai-1 BVH folder of the shared data."""
+    return shared_data("bandai1")
+
+
+@pytest.fixture(scope="session")
+def keypoints():
+    """The COCO and OpenPose keypoint samples of the shared data."""
+    return shared_data("keypoints")
 
 
 @pytest.fixture(scope="session")

@@ -33,6 +33,9 @@ def trained(cluster, bandai):
 def test_health_of_every_service(client):
     for name in ("extractor", "model", "renderer"):
         assert client.health(name) == "SERVING"
+    assert client.health("model", "toonstyle.v1.ModelService") == "SERVING"
+    with pytest.raises(toonstyle.NotFound):
+        client.health("model", "no.such.Service")
 
 
 def test_import_bvh_gives_numpy_points(client, bandai):
@@ -47,6 +50,22 @@ def test_import_bvh_gives_numpy_points(client, bandai):
     # round trip through the proto keeps every value
     again = toonstyle.Sequence.from_proto(seq.to_proto())
     np.testing.assert_array_equal(again.points, seq.points)
+
+
+def test_import_keypoint_files_keeps_confidences_and_missing_points(client, keypoints):
+    pose = client.import_motion(os.path.join(keypoints, "openpose_body25_sample.json"),
+                                format="openpose", character="actor", motion_class="pose",
+                                min_confidence=0.3)
+    assert pose.points.shape == (pose.num_frames, 17, 2) and pose.num_frames >= 1
+    assert pose.space == "image"
+    assert pose.confidence is not None and pose.confidence.shape == (pose.num_frames, 17)
+    present = np.isfinite(pose.points[..., 0])
+    assert present.any()
+    # below min_confidence a point is missing (NaN) with confidence 0
+    assert (pose.confidence[~present] == 0).all()
+    assert (pose.confidence[present] >= 0.3).all()
+    coco = client.import_motion(os.path.join(keypoints, "coco17_sample.json"), format="coco")
+    assert coco.points.shape[1:] == (17, 2) and coco.num_frames >= 1
 
 
 def test_sequence_rejects_wrong_shapes():
@@ -69,7 +88,8 @@ def test_training_reports_progress_and_publishes_a_version(client, trained):
     assert all(0.0 <= e.fraction <= 1.0 for e in events)
     dataset = client.get_dataset("py_set").dataset
     assert sorted(dataset.characters) == sorted(CHARACTERS)
-    assert [m.name for m in client.list_models()] == ["py"]
+    assert "py" in [m.name for m in client.list_models()]
+    assert client.get_model("py").version == 1
 
 
 def test_model_files_read_with_numpy(cluster, trained):
@@ -128,6 +148,30 @@ def test_unknown_model_is_not_found_with_the_servers_message(client, trained):
     assert "no_such_model" in err.message
     assert err.service == "model" and err.method == "Translate"
     assert isinstance(err, LookupError)
+
+
+def test_training_an_unknown_dataset_is_refused_at_the_request(client):
+    with pytest.raises(toonstyle.NotFound, match="no_such_set"):
+        client.train("no_such_set", "never", rank=4, max_iter=5)
+    assert all(j.model != "never" for j in client.list_jobs())
+
+
+def test_a_cancelled_training_raises_job_failed(client, trained):
+    seen = []
+
+    def cancel_when_running(p):
+        seen.append(p.job.state)
+        if p.job.state == "RUNNING" and "sent" not in seen:
+            seen.append("sent")
+            client.cancel_job(p.job.id)
+
+    with pytest.raises(toonstyle.client.JobFailed) as info:
+        client.train("py_set", "py_cancelled", progress=cancel_when_running, mode="paper",
+                     rank=4, max_iter=20000, pooled_iter=20000)
+    assert info.value.job.state == "CANCELLED", info.value.job
+    assert "sent" in seen
+    assert client.get_job(info.value.job.id).state == "CANCELLED"
+    assert "py_cancelled" not in [m.name for m in client.list_models()]
 
 
 def test_bad_request_is_invalid_argument(client):

@@ -51,7 +51,7 @@ _OUTPUTS = {
     "gif": renderer_pb2.OUTPUT_FORMAT_GIF,
     "png": renderer_pb2.OUTPUT_FORMAT_PNG_SEQUENCE,
 }
-_HEALTH = ("SERVICE_UNKNOWN_0", "SERVING", "NOT_SERVING", "SERVICE_UNKNOWN")
+_HEALTH = ("UNKNOWN", "SERVING", "NOT_SERVING", "SERVICE_UNKNOWN")
 
 
 class JobFailed(Exception):
