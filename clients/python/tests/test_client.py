@@ -205,3 +205,16 @@ def test_quickstart_example_runs(cluster, bandai, pythonpath, tmp_path):
     assert "SUCCEEDED" in run.stdout and "V[tired]" in run.stdout
     with open(tmp_path / "quickstart.mp4", "rb") as f:
         assert f.read(12)[4:8] == b"ftyp"
+
+
+def test_render_png_frames_and_gif(client, trained, tmp_path):
+    source = trained["sequences"][0]
+    clip = toonstyle.Sequence(points=source.points[:3], fps=source.fps, space=source.space)
+    frames = client.render(clip, format="png", width=64, height=64)
+    assert len(frames) == 3 and all(f[:8] == b"\x89PNG\r\n\x1a\n" for f in frames)
+    out = client.render(clip, str(tmp_path / "frames"), format="png", width=64, height=64)
+    assert sorted(os.listdir(out)) == [f"frame_{i:05d}.png" for i in range(3)]
+    gif = client.render(clip, str(tmp_path / "clip.gif"), width=64, height=64)
+    assert open(gif, "rb").read(6) in (b"GIF89a", b"GIF87a")
+    with pytest.raises(toonstyle.NotFound, match="nobody"):
+        client.render(clip, stored_character="nobody")
