@@ -208,14 +208,29 @@ TEST(StateSurvives, SigtermStopsALongRenderAndATrainingWithinTheGracePeriod) {
     while (reader->Read(&chunk)) frames_done = chunk.frames_done();
     render_status = reader->Finish();
   });
+  // A watcher of the training: its stream ends too, with the job's final
+  // state or UNAVAILABLE, never left open until the deadline.
+  grpc::Status watch_status;
+  v1::JobState watched_state = v1::JOB_STATE_UNSPECIFIED;
+  std::thread watch([&] {
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(300));
+    v1::WatchJobRequest w;
+    w.set_id(training.job().id());
+    auto reader = model->WatchJob(&ctx, w);
+    v1::JobEvent ev;
+    while (reader->Read(&ev)) watched_state = ev.job().state();
+    watch_status = reader->Finish();
+  });
   const auto deadline = Clock::now() + std::chrono::seconds(60);
   while ((frames_done < 10 || GetJob(model.get(), training.job().id()).total_iterations() < 10) &&
          Clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  if (frames_done < 10) {  // stop first: the thread must not outlive the test
+  if (frames_done < 10) {  // stop first: the threads must not outlive the test
     cluster.Stop();
     render.join();
+    watch.join();
     FAIL() << "the render did not start: " << render_status.error_message();
   }
 
@@ -223,14 +238,24 @@ TEST(StateSurvives, SigtermStopsALongRenderAndATrainingWithinTheGracePeriod) {
   const auto codes = cluster.Stop(/*timeout_s=*/20);
   const double stop_s = std::chrono::duration<double>(Clock::now() - sigterm).count();
   render.join();
+  watch.join();
   for (const auto& [name, code] : codes) EXPECT_EQ(code, 0) << name << cluster.Logs(name);
+  if (watch_status.ok()) {
+    EXPECT_EQ(watched_state, v1::JOB_STATE_CANCELLED);
+  } else {
+    EXPECT_EQ(watch_status.error_code(), grpc::StatusCode::UNAVAILABLE)
+        << watch_status.error_message();
+    EXPECT_NE(watch_status.error_message().find("server shutting down"), std::string::npos)
+        << watch_status.error_message();
+  }
   // The render and the training stop at once, and no call is left to wait
   // for (this test's idle connections do not hold the exit either). Before,
   // the render ran to the deadline and the exit came after it.
   EXPECT_LT(stop_s, 1.5) << "the services did not exit at once; logs:\n"
                          << cluster.Logs("extractor") << cluster.Logs("model")
                          << cluster.Logs("renderer");
-  std::cout << "stop after SIGTERM: " << stop_s << " s\n";
+  std::cout << "stop after SIGTERM: " << stop_s << " s; watch ended with "
+            << (watch_status.ok() ? "OK" : watch_status.error_message()) << "\n";
   EXPECT_LT(frames_done.load(), frames);
   EXPECT_EQ(render_status.error_code(), grpc::StatusCode::UNAVAILABLE)
       << render_status.error_message();
