@@ -165,7 +165,7 @@ def test_a_cancelled_training_raises_job_failed(client, trained):
             seen.append("sent")
             client.cancel_job(p.job.id)
 
-    with pytest.raises(toonstyle.client.JobFailed) as info:
+    with pytest.raises(toonstyle.JobFailed) as info:
         client.train("py_set", "py_cancelled", progress=cancel_when_running, mode="paper",
                      rank=4, max_iter=20000, pooled_iter=20000)
     assert info.value.job.state == "CANCELLED", info.value.job

@@ -26,11 +26,12 @@ from toonstyle.errors import (  # noqa: E402
 )
 from toonstyle.sequence import JOINTS, Sequence  # noqa: E402
 from toonstyle.repository import ModelFiles, load_model_files  # noqa: E402
-from toonstyle.client import Client, Job, TrainProgress, RenderProgress  # noqa: E402
+from toonstyle.jobs import Job, JobFailed, RenderProgress, TrainProgress  # noqa: E402
+from toonstyle.client import Client  # noqa: E402
 
 __all__ = [
     "AlreadyExists", "Cancelled", "Client", "DeadlineExceeded", "FailedPrecondition",
-    "InvalidArgument", "JOINTS", "Job", "ModelFiles", "NotFound", "PermissionDenied",
+    "InvalidArgument", "JOINTS", "Job", "JobFailed", "ModelFiles", "NotFound", "PermissionDenied",
     "RenderProgress", "ResourceExhausted", "Sequence", "ServiceError", "TrainProgress",
     "Unauthenticated", "Unavailable", "load_model_files",
 ]
