@@ -8,6 +8,7 @@ $TOONSTYLE_SHARED_DIR) skips the tests that need it with the reason, as
 the C++ tests do, and fails them under CI=true.
 """
 
+import ctypes
 import os
 import signal
 import subprocess
@@ -43,6 +44,13 @@ def binary(name):
             os.path.join(REPO, "build", "release", "services", name, f"toonstyle-{name}"))
 
 
+def _die_with_parent():
+    """In the child before exec: SIGKILL when pytest dies (a CTest timeout,
+    a crash), so no server outlives the run (PR_SET_PDEATHSIG, as
+    tests/integration/cluster.cc does)."""
+    ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # 1 = PR_SET_PDEATHSIG
+
+
 class Cluster:
     def __init__(self, work):
         self.work = work
@@ -68,7 +76,8 @@ class Cluster:
                 argv.append("--training_threads=2")
             log = open(os.path.join(self.work, f"{name}.log"), "wb")
             self.procs[name] = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT,
-                                                stdin=subprocess.DEVNULL)
+                                                stdin=subprocess.DEVNULL,
+                                                preexec_fn=_die_with_parent)
             log.close()
         deadline = time.monotonic() + timeout
         for name in SERVICES:
