@@ -47,6 +47,18 @@ absl::Status DataLoss(std::string_view model, int64_t version,
       absl::StrCat("model '", Sv(model), "' version ", version, ": ", Sv(what)));
 }
 
+// `root`/`model`/`version` when that version's directory exists (the name
+// checked first); else NotFound, or the name's InvalidArgument.
+absl::StatusOr<fs::path> VersionDir(const fs::path& root, std::string_view model, int64_t version) {
+  if (absl::Status st = ValidateName("model name", model); !st.ok()) return st;
+  const fs::path dir = root / std::string(model) / std::to_string(version);
+  std::error_code ec;
+  if (version <= 0 || !fs::is_directory(dir, ec)) {
+    return absl::NotFoundError(absl::StrCat("model '", Sv(model), "' has no version ", version));
+  }
+  return dir;
+}
+
 }  // namespace
 
 ModelRepository::ModelRepository(fs::path root, Options options)
@@ -298,14 +310,9 @@ absl::StatusOr<std::vector<int64_t>> ModelRepository::ListVersions(
 
 absl::StatusOr<json> ModelRepository::ReadMeta(std::string_view model,
                                                int64_t version) const {
-  if (absl::Status st = ValidateName("model name", model); !st.ok()) return st;
-  const fs::path dir = root_ / std::string(model) / std::to_string(version);
-  std::error_code ec;
-  if (version <= 0 || !fs::is_directory(dir, ec)) {
-    return absl::NotFoundError(
-        absl::StrCat("model '", Sv(model), "' has no version ", version));
-  }
-  absl::StatusOr<std::string> text = ReadWholeFile(dir / "meta.json");
+  absl::StatusOr<fs::path> dir = VersionDir(root_, model, version);
+  if (!dir.ok()) return dir.status();
+  absl::StatusOr<std::string> text = ReadWholeFile(*dir / "meta.json");
   if (!text.ok()) {
     return DataLoss(model, version, absl::StrCat("meta.json unreadable: ",
                                                  text.status().message()));
@@ -319,13 +326,9 @@ absl::StatusOr<json> ModelRepository::ReadMeta(std::string_view model,
 
 absl::StatusOr<std::string> ModelRepository::Fingerprint(std::string_view model,
                                                          int64_t version) const {
-  if (absl::Status st = ValidateName("model name", model); !st.ok()) return st;
-  const fs::path dir = root_ / std::string(model) / std::to_string(version);
-  std::error_code ec;
-  if (version <= 0 || !fs::is_directory(dir, ec)) {
-    return absl::NotFoundError(
-        absl::StrCat("model '", Sv(model), "' has no version ", version));
-  }
+  absl::StatusOr<fs::path> found = VersionDir(root_, model, version);
+  if (!found.ok()) return found.status();
+  const fs::path& dir = *found;
   absl::StatusOr<std::vector<std::pair<std::string, bool>>> entries = ListDir(dir);
   if (!entries.ok()) return entries.status();
   std::sort(entries->begin(), entries->end());
