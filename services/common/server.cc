@@ -22,6 +22,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "services/common/deadline.h"
+#include "services/common/tls.h"
 
 namespace toonstyle::service {
 namespace {
@@ -128,6 +129,16 @@ absl::Status RunServer(const ServerOptions& options,
                        const std::function<void()>& before_shutdown) {
   // Block the stop signals before gRPC starts its threads, so that only
   // sigwait below ever receives them.
+  auto credentials = LoadServerCredentials(options);
+  if (!credentials.ok()) return credentials.status();
+  const char* transport = options.tls_cert.empty()        ? "plaintext"
+                          : options.tls_client_ca.empty() ? "tls"
+                                                          : "mtls";
+  if (options.tls_cert.empty() && !IsLoopbackAddress(options.address)) {
+    logger->warn("event=insecure address={} message=\"--insecure: plaintext on a "
+                 "non-loopback address; anyone who can connect can call every RPC\"",
+                 options.address);
+  }
   sigset_t stop_signals;
   sigemptyset(&stop_signals);
   sigaddset(&stop_signals, SIGTERM);
@@ -140,8 +151,7 @@ absl::Status RunServer(const ServerOptions& options,
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int selected_port = 0;
-  builder.AddListeningPort(options.address, grpc::InsecureServerCredentials(),
-                           &selected_port);
+  builder.AddListeningPort(options.address, *credentials, &selected_port);
   // No SO_REUSEPORT: with it gRPC clones the listener for its second poller
   // and, for port 0, binds the clone to a second ephemeral port that no port
   // file names (and a second server on a fixed port would start silently
@@ -183,8 +193,8 @@ absl::Status RunServer(const ServerOptions& options,
       return st;
     }
   }
-  logger->info("event=serving address={} port={} max_message_bytes={}",
-               options.address, selected_port, options.max_message_bytes);
+  logger->info("event=serving address={} port={} transport={} max_message_bytes={}",
+               options.address, selected_port, transport, options.max_message_bytes);
 
   int sig = 0;
   while (sigwait(&stop_signals, &sig) != 0) {

@@ -5,6 +5,7 @@
 #include <cstdlib>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_format.h"
 
 namespace toonstyle::service {
@@ -87,9 +88,13 @@ absl::StatusOr<ParsedServerFlags> ParseServerFlags(
     }
     std::string name(arg.substr(2));
     std::string value;
+    if (name == "insecure") {  // the only flag without a value
+      o.insecure = true;
+      continue;
+    }
     static constexpr absl::string_view kFlags[] = {
         "address", "max_message_mb", "grace_ms", "threads", "port_file",
-        "log_level"};
+        "log_level", "tls_cert", "tls_key", "tls_client_ca"};
     const std::string bare = name.substr(0, name.find('='));
     bool known = false;
     for (auto f : kFlags) known = known || f == bare;
@@ -136,12 +141,43 @@ absl::StatusOr<ParsedServerFlags> ParseServerFlags(
             "' is not one of trace, debug, info, warn, error, off"));
       }
       o.log_level = value;
+    } else if (name == "tls_cert" || name == "tls_key" || name == "tls_client_ca") {
+      if (value.empty()) {
+        return absl::InvalidArgumentError(absl::StrCat("flag --", name, ": empty path"));
+      }
+      (name == "tls_cert" ? o.tls_cert : name == "tls_key" ? o.tls_key : o.tls_client_ca) =
+          value;
     } else {
       return absl::InvalidArgumentError(absl::StrCat(
           "unknown flag --", name, " (see --help)"));
     }
   }
+  if (o.tls_cert.empty() != o.tls_key.empty()) {
+    return absl::InvalidArgumentError(
+        o.tls_cert.empty() ? "flag --tls_key needs --tls_cert (the certificate it belongs to)"
+                           : "flag --tls_cert needs --tls_key (its private key)");
+  }
+  if (!o.tls_client_ca.empty() && o.tls_cert.empty()) {
+    return absl::InvalidArgumentError(
+        "flag --tls_client_ca needs --tls_cert and --tls_key (mTLS is TLS first)");
+  }
+  if (o.tls_cert.empty() && !o.insecure && !IsLoopbackAddress(o.address)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "address '", o.address,
+        "' is not loopback: refusing plaintext; give --tls_cert and --tls_key, "
+        "or --insecure to serve without TLS anyway"));
+  }
   return parsed;
+}
+
+bool IsLoopbackAddress(absl::string_view address) {
+  absl::string_view host = address.substr(0, address.rfind(':'));
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
+    host = host.substr(1, host.size() - 2);
+  }
+  if (absl::StartsWith(host, "ipv4:")) host.remove_prefix(5);
+  if (absl::StartsWith(host, "ipv6:")) host.remove_prefix(5);
+  return host == "localhost" || host == "::1" || absl::StartsWith(host, "127.");
 }
 
 std::string ServerUsage(absl::string_view binary, absl::string_view service,
@@ -155,6 +191,13 @@ std::string ServerUsage(absl::string_view binary, absl::string_view service,
       "  --threads N           bound on server threads (default: gRPC's)\n"
       "  --port_file PATH      write the bound port there once serving\n"
       "  --log_level LEVEL     trace|debug|info|warn|error|off (default info)\n"
+      "  --tls_cert FILE       server certificate chain, PEM (with --tls_key: TLS)\n"
+      "  --tls_key FILE        the certificate's private key, PEM\n"
+      "  --tls_client_ca FILE  CA of client certificates, PEM: clients must\n"
+      "                        present one it signed (mTLS)\n"
+      "  --insecure            serve plaintext on a non-loopback address\n"
+      "                        (refused without it; loopback is plaintext unless\n"
+      "                        --tls_cert is given)\n"
       "  --help                this text\n",
       binary, default_port, AddressEnvVar(service));
 }

@@ -9,6 +9,10 @@
 //   --threads N           bound on gRPC server threads (0 = gRPC default)
 //   --port_file PATH      write the bound port there once serving
 //   --log_level LEVEL     trace|debug|info|warn|error|off
+//   --tls_cert FILE       server certificate chain (PEM); with --tls_key: TLS
+//   --tls_key FILE        the certificate's private key (PEM)
+//   --tls_client_ca FILE  CA (PEM) of client certificates; set: mTLS
+//   --insecure            allow plaintext on a non-loopback address
 //   --help                print usage
 // Environment: TOONSTYLE_<SERVICE>_ADDRESS (e.g. TOONSTYLE_EXTRACTOR_ADDRESS)
 // sets the address unless --address is given.
@@ -39,7 +43,18 @@ struct ServerOptions {
   std::string port_file;
   // spdlog level name: trace, debug, info, warn, error, off.
   std::string log_level = "info";
+  // TLS (services/common/tls.h): certificate chain and key, PEM files; both
+  // or neither. With tls_client_ca, clients must present a certificate
+  // signed by that CA (mTLS).
+  std::string tls_cert;
+  std::string tls_key;
+  std::string tls_client_ca;
+  // Plaintext on a non-loopback address is refused unless this is set.
+  bool insecure = false;
 };
+
+// True when `address`'s host is loopback (127.0.0.0/8, localhost, ::1).
+bool IsLoopbackAddress(absl::string_view address);
 
 // Result of parsing: either options to run with or a request for --help.
 struct ParsedServerFlags {
@@ -57,7 +72,10 @@ EnvLookup ProcessEnv();
 // "model", "renderer"), whose default address is 127.0.0.1:<default_port>.
 // Precedence: flag, then TOONSTYLE_<SERVICE>_ADDRESS, then the default.
 // Unknown flags, missing values and bad numbers are InvalidArgument errors
-// naming the flag.
+// naming the flag; so are --tls_cert without --tls_key (or the reverse),
+// --tls_client_ca without them, and a non-loopback address without TLS
+// unless --insecure is given. The files themselves are read at startup
+// (LoadServerCredentials).
 absl::StatusOr<ParsedServerFlags> ParseServerFlags(
     absl::string_view service, int default_port,
     const std::vector<std::string>& args, const EnvLookup& env = ProcessEnv());

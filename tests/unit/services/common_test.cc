@@ -165,8 +165,8 @@ TEST(ServerFlags, ParsesEveryFlagInBothForms) {
 TEST(ServerFlags, EnvSetsAddressAndFlagWins) {
   auto env = FakeEnv({{"TOONSTYLE_MODEL_ADDRESS", "0.0.0.0:7000"}});
   EXPECT_EQ(AddressEnvVar("model"), "TOONSTYLE_MODEL_ADDRESS");
-  auto from_env = ParseServerFlags("model", 50052, {}, env);
-  ASSERT_TRUE(from_env.ok());
+  auto from_env = ParseServerFlags("model", 50052, {"--insecure"}, env);
+  ASSERT_TRUE(from_env.ok()) << from_env.status();
   EXPECT_EQ(from_env->options.address, "0.0.0.0:7000");
   auto from_flag =
       ParseServerFlags("model", 50052, {"--address=127.0.0.1:9"}, env);
@@ -194,6 +194,40 @@ TEST(ServerFlags, BadInputGetsErrorsNamingTheFlag) {
       "x", 1, {}, FakeEnv({{"TOONSTYLE_X_ADDRESS", "nonsense"}}));
   EXPECT_THAT(std::string(bad_env.status().message()),
               HasSubstr("TOONSTYLE_X_ADDRESS"));
+}
+
+TEST(ServerFlags, TlsFlagsAndTheLoopbackRule) {
+  const auto env = FakeEnv({});
+  auto tls = ParseServerFlags("x", 1,
+                              {"--address=0.0.0.0:0", "--tls_cert", "c.pem", "--tls_key=k.pem",
+                               "--tls_client_ca=ca.pem"},
+                              env);
+  ASSERT_TRUE(tls.ok()) << tls.status();
+  EXPECT_EQ(tls->options.tls_cert, "c.pem");
+  EXPECT_EQ(tls->options.tls_key, "k.pem");
+  EXPECT_EQ(tls->options.tls_client_ca, "ca.pem");
+  EXPECT_FALSE(tls->options.insecure);
+
+  for (const char* address : {"0.0.0.0:1", "[::]:1", "10.0.0.5:1", "example.org:1"}) {
+    auto refused = ParseServerFlags("x", 1, {"--address", address}, env);
+    EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument) << address;
+    EXPECT_THAT(std::string(refused.status().message()), HasSubstr("--insecure")) << address;
+    auto insecure = ParseServerFlags("x", 1, {"--address", address, "--insecure"}, env);
+    EXPECT_TRUE(insecure.ok() && insecure->options.insecure) << address;
+  }
+  for (const char* address : {"127.0.0.1:1", "127.1.2.3:1", "localhost:1", "[::1]:1"}) {
+    EXPECT_TRUE(IsLoopbackAddress(address)) << address;
+    EXPECT_TRUE(ParseServerFlags("x", 1, {"--address", address}, env).ok()) << address;
+  }
+
+  auto key_alone = ParseServerFlags("x", 1, {"--tls_key=k.pem"}, env);
+  EXPECT_THAT(std::string(key_alone.status().message()), HasSubstr("--tls_key needs --tls_cert"));
+  auto cert_alone = ParseServerFlags("x", 1, {"--tls_cert=c.pem"}, env);
+  EXPECT_THAT(std::string(cert_alone.status().message()), HasSubstr("--tls_cert needs --tls_key"));
+  auto ca_alone = ParseServerFlags("x", 1, {"--tls_client_ca=ca.pem"}, env);
+  EXPECT_THAT(std::string(ca_alone.status().message()), HasSubstr("--tls_client_ca needs"));
+  auto empty = ParseServerFlags("x", 1, {"--tls_cert="}, env);
+  EXPECT_THAT(std::string(empty.status().message()), HasSubstr("--tls_cert: empty path"));
 }
 
 TEST(ServerFlags, HelpIsReported) {
