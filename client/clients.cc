@@ -4,6 +4,8 @@
 #include <grpcpp/security/credentials.h>
 
 #include <chrono>
+#include <fstream>
+#include <sstream>
 
 #include "absl/strings/str_cat.h"
 
@@ -12,13 +14,64 @@ namespace {
 
 constexpr int kMaxMessageBytes = 64 * 1024 * 1024;
 
-std::shared_ptr<grpc::Channel> MakeChannel(const std::string& address) {
-  grpc::ChannelArguments args;
+absl::StatusOr<std::string> ReadFile(absl::string_view flag, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  if (in) ss << in.rdbuf();
+  if (!in || ss.str().empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--", flag, ": cannot read '", path, "' (missing, unreadable or empty)"));
+  }
+  return ss.str();
+}
+
+}  // namespace
+
+absl::StatusOr<ChannelSecurity> LoadChannelSecurity(const std::string& ca_file,
+                                                    const std::string& cert_file,
+                                                    const std::string& key_file,
+                                                    const std::string& server_name) {
+  ChannelSecurity security;
+  if (ca_file.empty()) {
+    if (!cert_file.empty() || !key_file.empty() || !server_name.empty()) {
+      return absl::InvalidArgumentError(
+          "--tls_cert, --tls_key and --tls_server_name need --tls_ca (TLS)");
+    }
+    return security;
+  }
+  if (cert_file.empty() != key_file.empty()) {
+    return absl::InvalidArgumentError("--tls_cert and --tls_key go together (mTLS)");
+  }
+  grpc::SslCredentialsOptions ssl;
+  auto ca = ReadFile("tls_ca", ca_file);
+  if (!ca.ok()) return ca.status();
+  ssl.pem_root_certs = *ca;
+  if (!cert_file.empty()) {
+    auto cert = ReadFile("tls_cert", cert_file);
+    if (!cert.ok()) return cert.status();
+    auto key = ReadFile("tls_key", key_file);
+    if (!key.ok()) return key.status();
+    ssl.pem_cert_chain = *cert;
+    ssl.pem_private_key = *key;
+  }
+  security.credentials = grpc::SslCredentials(ssl);
+  security.server_name = server_name;
+  return security;
+}
+
+std::shared_ptr<grpc::Channel> MakeChannel(const std::string& address,
+                                           const ChannelSecurity& security,
+                                           grpc::ChannelArguments args) {
   args.SetMaxReceiveMessageSize(kMaxMessageBytes);
   args.SetMaxSendMessageSize(kMaxMessageBytes);
-  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(),
-                                   args);
+  if (!security.server_name.empty()) args.SetSslTargetNameOverride(security.server_name);
+  return grpc::CreateCustomChannel(
+      address,
+      security.credentials ? security.credentials : grpc::InsecureChannelCredentials(),
+      args);
 }
+
+namespace {
 
 void SetDeadline(grpc::ClientContext* context, double timeout_s) {
   if (timeout_s > 0) {
@@ -66,10 +119,11 @@ bool CancelHandle::cancelled() const {
 
 // --- Extractor ---
 
-ExtractorClient::ExtractorClient(const std::string& address, double timeout_s)
+ExtractorClient::ExtractorClient(const std::string& address, double timeout_s,
+                                 const ChannelSecurity& security)
     : address_(address),
       timeout_s_(timeout_s),
-      stub_(v1::Extractor::NewStub(MakeChannel(address))) {}
+      stub_(v1::Extractor::NewStub(MakeChannel(address, security))) {}
 
 absl::StatusOr<v1::ImportMotionResponse> ExtractorClient::ImportMotion(
     const v1::ImportMotionRequest& request) {
@@ -118,10 +172,11 @@ absl::StatusOr<v1::ExtractProgress> ExtractorClient::ExtractClip(
 
 // --- Model service ---
 
-ModelClient::ModelClient(const std::string& address, double timeout_s)
+ModelClient::ModelClient(const std::string& address, double timeout_s,
+                                 const ChannelSecurity& security)
     : address_(address),
       timeout_s_(timeout_s),
-      stub_(v1::ModelService::NewStub(MakeChannel(address))) {}
+      stub_(v1::ModelService::NewStub(MakeChannel(address, security))) {}
 
 template <typename Response, typename Request, typename Method>
 absl::StatusOr<Response> ModelClient::Unary(Method method,
@@ -245,10 +300,11 @@ absl::StatusOr<v1::EncodeResponse> ModelClient::Encode(
 
 // --- Renderer ---
 
-RendererClient::RendererClient(const std::string& address, double timeout_s)
+RendererClient::RendererClient(const std::string& address, double timeout_s,
+                                 const ChannelSecurity& security)
     : address_(address),
       timeout_s_(timeout_s),
-      stub_(v1::Renderer::NewStub(MakeChannel(address))) {}
+      stub_(v1::Renderer::NewStub(MakeChannel(address, security))) {}
 
 absl::Status RendererClient::Render(
     const v1::RenderRequest& request,

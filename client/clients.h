@@ -9,6 +9,8 @@
 
 #include <grpcpp/channel.h>
 #include <grpcpp/client_context.h>
+#include <grpcpp/security/credentials.h>
+#include <grpcpp/support/channel_arguments.h>
 
 #include <functional>
 #include <memory>
@@ -23,12 +25,34 @@
 
 namespace toonstyle::cli {
 
+// How the channels are secured: plaintext when `credentials` is null, else
+// TLS (SslCredentials from --tls_ca, plus a client certificate for mTLS).
+struct ChannelSecurity {
+  std::shared_ptr<grpc::ChannelCredentials> credentials;
+  std::string server_name;  // --tls_server_name: the name the cert must hold
+};
+
+// --tls_ca/--tls_cert/--tls_key/--tls_server_name turned into
+// ChannelSecurity; InvalidArgument naming the flag and file when a file
+// cannot be read, --tls_cert/--tls_key come alone, or any comes without
+// --tls_ca. All empty: plaintext.
+absl::StatusOr<ChannelSecurity> LoadChannelSecurity(const std::string& ca_file,
+                                                    const std::string& cert_file,
+                                                    const std::string& key_file,
+                                                    const std::string& server_name);
+
+// A channel to `address` secured as `security` says (message limits set).
+std::shared_ptr<grpc::Channel> MakeChannel(const std::string& address,
+                                           const ChannelSecurity& security,
+                                           grpc::ChannelArguments args = {});
+
 // Where the services are and how long a call may take.
 struct Endpoints {
   std::string extractor = "127.0.0.1:50051";  // --extractor / TOONSTYLE_EXTRACTOR
   std::string model = "127.0.0.1:50052";      // --model / TOONSTYLE_MODEL
   std::string renderer = "127.0.0.1:50053";   // --renderer / TOONSTYLE_RENDERER
   double timeout_s = 300;                     // --timeout, per call
+  ChannelSecurity security;                   // --tls_* (plaintext if unset)
 };
 
 // Lets another thread cancel a running streaming call.
@@ -47,7 +71,7 @@ class CancelHandle {
 
 class ExtractorClient {
  public:
-  ExtractorClient(const std::string& address, double timeout_s);
+  ExtractorClient(const std::string& address, double timeout_s, const ChannelSecurity& security);
   absl::StatusOr<v1::ImportMotionResponse> ImportMotion(
       const v1::ImportMotionRequest& request);
   // Streams the chunks `next_chunk` fills (it returns false after the last,
@@ -68,7 +92,7 @@ class ExtractorClient {
 
 class ModelClient {
  public:
-  ModelClient(const std::string& address, double timeout_s);
+  ModelClient(const std::string& address, double timeout_s, const ChannelSecurity& security);
   absl::StatusOr<v1::Dataset> CreateDataset(const std::string& name);
   absl::StatusOr<v1::AddSequencesResponse> AddSequences(
       const v1::AddSequencesRequest& request);
@@ -102,7 +126,7 @@ class ModelClient {
 
 class RendererClient {
  public:
-  RendererClient(const std::string& address, double timeout_s);
+  RendererClient(const std::string& address, double timeout_s, const ChannelSecurity& security);
   // Calls `on_chunk` for every chunk; returning false stops the call.
   absl::Status Render(const v1::RenderRequest& request,
                       const std::function<bool(const v1::RenderChunk&)>& on_chunk);

@@ -125,7 +125,7 @@ int RunCharacter(const Endpoints& ep, const ArgList& raw) {
   auto args = ParseOrExit("character", raw, spec, kCharacterUsage, &code);
   if (!args) return code;
   const auto& pos = args->positional();
-  RendererClient renderer(ep.renderer, ep.timeout_s);
+  RendererClient renderer(ep.renderer, ep.timeout_s, ep.security);
   if (pos.size() == 3 && pos[0] == "put") {
     v1::Character c;
     if (auto st = LoadForPut(pos[1], pos[2], args->Get("rest"), &c); !st.ok()) {

@@ -62,7 +62,7 @@ int DatasetAdd(const Endpoints& ep, const Args& args) {
   }
   auto flags = ImportFlagsFromArgs(args);
   if (!flags.ok()) return UsageError("dataset add", flags.status(), kDatasetUsage);
-  ExtractorClient extractor(ep.extractor, ep.timeout_s);
+  ExtractorClient extractor(ep.extractor, ep.timeout_s, ep.security);
   v1::AddSequencesRequest request;
   request.set_dataset(pos[1]);
   request.set_create_if_missing(args.Has("create"));
@@ -91,7 +91,7 @@ int DatasetAdd(const Endpoints& ep, const Args& args) {
     }
     *request.add_sequences() = std::move(seq);
   }
-  ModelClient model(ep.model, ep.timeout_s);
+  ModelClient model(ep.model, ep.timeout_s, ep.security);
   auto response = model.AddSequences(request);
   if (!response.ok()) return Fail("dataset add", response.status());
   std::cout << "added " << response->ids_size() << " sequences\n";
@@ -115,7 +115,7 @@ int RunImport(const Endpoints& ep, const ArgList& raw) {
   }
   auto flags = ImportFlagsFromArgs(*args);
   if (!flags.ok()) return UsageError("import", flags.status(), kImportUsage);
-  ExtractorClient extractor(ep.extractor, ep.timeout_s);
+  ExtractorClient extractor(ep.extractor, ep.timeout_s, ep.security);
   auto response = ImportFile(extractor, args->positional()[0], *flags);
   if (!response.ok()) return Fail("import", response.status());
   const std::string out = *args->Get("out");
@@ -145,7 +145,7 @@ int RunDataset(const Endpoints& ep, const ArgList& raw) {
   }
   const std::string& sub = pos[0];
   if (sub == "add") return DatasetAdd(ep, *args);
-  ModelClient model(ep.model, ep.timeout_s);
+  ModelClient model(ep.model, ep.timeout_s, ep.security);
   if (sub == "list") {
     auto r = model.ListDatasets();
     if (!r.ok()) return Fail("dataset list", r.status());

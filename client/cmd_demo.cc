@@ -73,8 +73,7 @@ absl::Status WaitForServices(const Endpoints& ep, double wait_s) {
     // Retry every second at most, so a service that comes up late is seen
     // soon instead of after gRPC's default exponential backoff.
     args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 1000);
-    auto channel = grpc::CreateCustomChannel(
-        *address, grpc::InsecureChannelCredentials(), args);
+    auto channel = MakeChannel(*address, ep.security, args);
     if (!channel->WaitForConnected(deadline)) {
       return absl::DeadlineExceededError(
           absl::StrCat(name, " service at ", *address, " did not accept a ",
@@ -164,7 +163,7 @@ int RunDemo(const Endpoints& ep, const ArgList& raw) {
 
   // 2. Import each through the extractor.
   const auto t1 = Clock::now();
-  ExtractorClient extractor(ep.extractor, ep.timeout_s);
+  ExtractorClient extractor(ep.extractor, ep.timeout_s, ep.security);
   ImportFlags flags;
   flags.format = v1::MOTION_FORMAT_SEQUENCE_JSON;
   std::vector<v1::SkeletonSequence> imported;
@@ -178,7 +177,7 @@ int RunDemo(const Endpoints& ep, const ArgList& raw) {
   const double t_import = Seconds(t1);
 
   // 3. Dataset "demo" (replaced if it exists).
-  ModelClient model(ep.model, ep.timeout_s);
+  ModelClient model(ep.model, ep.timeout_s, ep.security);
   if (auto st = model.DeleteDataset("demo");
       !st.ok() && st.code() != absl::StatusCode::kNotFound) {
     return Fail("demo", st);
@@ -252,7 +251,7 @@ int RunDemo(const Endpoints& ep, const ArgList& raw) {
   render.mutable_style()->set_width(quick ? 320 : 480);
   render.mutable_style()->set_height(quick ? 320 : 480);
   render.set_format(v1::OUTPUT_FORMAT_MP4);
-  RendererClient renderer(ep.renderer, ep.timeout_s);
+  RendererClient renderer(ep.renderer, ep.timeout_s, ep.security);
   const auto video_path = dir / "demo.mp4";
   // The drawn character: the target's own procedural drawing (or --character).
   v1::RenderRequest drawn = render;

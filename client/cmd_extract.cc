@@ -245,7 +245,7 @@ int RunExtract(const Endpoints& ep, const ArgList& argv) {
   }
   ChunkSource source(header, clip_path, frames, *text);
 
-  ExtractorClient extractor(ep.extractor, ep.timeout_s);
+  ExtractorClient extractor(ep.extractor, ep.timeout_s, ep.security);
   CancelHandle handle;
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   absl::StatusOr<v1::ExtractProgress> last;

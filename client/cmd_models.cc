@@ -55,7 +55,7 @@ int RunModels(const Endpoints& ep, const ArgList& raw) {
   auto args = ParseOrExit("models", raw, spec, kModelsUsage, &code);
   if (!args) return code;
   const auto& pos = args->positional();
-  ModelClient model(ep.model, ep.timeout_s);
+  ModelClient model(ep.model, ep.timeout_s, ep.security);
   if (pos.size() == 1 && pos[0] == "list") {
     auto r = model.ListModels();
     if (!r.ok()) return Fail("models list", r.status());
@@ -109,7 +109,7 @@ int RunTranslate(const Endpoints& ep, const ArgList& raw) {
   request.set_source_character(args->GetOr("from", ""));
   request.set_target_character(*args->Get("to"));
   request.set_encode_iter(static_cast<int>(*iters));
-  ModelClient model(ep.model, ep.timeout_s);
+  ModelClient model(ep.model, ep.timeout_s, ep.security);
   auto r = model.Translate(request);
   if (!r.ok()) return Fail("translate", r.status());
   if (auto st = SaveSequenceProto(*args->Get("out"), r->sequence()); !st.ok()) {
@@ -153,7 +153,7 @@ int RunEncode(const Endpoints& ep, const ArgList& raw) {
   request.set_character(args->GetOr("character", seq->character()));
   *request.mutable_sequence() = std::move(*seq);
   request.set_encode_iter(static_cast<int>(*iters));
-  ModelClient model(ep.model, ep.timeout_s);
+  ModelClient model(ep.model, ep.timeout_s, ep.security);
   auto r = model.Encode(request);
   if (!r.ok()) return Fail("encode", r.status());
   if (r->codes_size() != static_cast<long long>(r->num_frames()) * r->rank()) {

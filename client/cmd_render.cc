@@ -224,7 +224,7 @@ int RunRender(const Endpoints& ep, const ArgList& raw) {
     std::string ext = std::filesystem::path(files[i]).extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
     if (ext == ".bvh") {
-      ExtractorClient extractor(ep.extractor, ep.timeout_s);
+      ExtractorClient extractor(ep.extractor, ep.timeout_s, ep.security);
       ImportFlags flags;
       flags.format = v1::MOTION_FORMAT_BVH;
       flags.azimuth_deg = *azimuth;
@@ -265,7 +265,7 @@ int RunRender(const Endpoints& ep, const ArgList& raw) {
                                        : v1::OUTPUT_FORMAT_MP4);
   request.mutable_style()->set_transparent(args->Has("transparent"));
   request.mutable_style()->set_scale(*scale);
-  RendererClient renderer(ep.renderer, ep.timeout_s);
+  RendererClient renderer(ep.renderer, ep.timeout_s, ep.security);
   auto summary = RenderToPath(renderer, request, out);
   if (!summary.ok()) return Fail("render", summary.status());
   std::cout << "wrote " << out << ": " << summary->frames << " frames, "

@@ -139,7 +139,7 @@ int RunTrain(const Endpoints& ep, const ArgList& raw) {
   }
   auto request = TrainRequestFromArgs(*args);
   if (!request.ok()) return UsageError("train", request.status(), kTrainUsage);
-  ModelClient model(ep.model, ep.timeout_s);
+  ModelClient model(ep.model, ep.timeout_s, ep.security);
   auto job = model.StartTraining(*request);
   if (!job.ok()) return Fail("train", job.status());
   std::cout << "job " << job->id() << " started (model " << job->model()
@@ -165,7 +165,7 @@ int RunJobs(const Endpoints& ep, const ArgList& raw) {
     return UsageError("jobs", absl::InvalidArgumentError("needs a subcommand"),
                       kJobsUsage);
   }
-  ModelClient model(ep.model, ep.timeout_s);
+  ModelClient model(ep.model, ep.timeout_s, ep.security);
   if (pos[0] == "list") {
     auto r = model.ListJobs();
     if (!r.ok()) return Fail("jobs list", r.status());

@@ -1,7 +1,8 @@
 // toonstyle: the command-line client of the three services.
 //
 //   toonstyle [--extractor ADDR] [--model ADDR] [--renderer ADDR]
-//             [--timeout SECONDS] COMMAND [args...]
+//             [--timeout SECONDS] [--tls_ca FILE [--tls_cert FILE --tls_key FILE]
+//             [--tls_server_name NAME]] COMMAND [args...]
 //
 // Service flags go before the command (after it, --model names a model).
 // Addresses default to $TOONSTYLE_EXTRACTOR / $TOONSTYLE_MODEL /
@@ -18,7 +19,8 @@ namespace {
 
 constexpr char kUsage[] =
     "usage: toonstyle [--extractor ADDR] [--model ADDR] [--renderer ADDR]\n"
-    "                 [--timeout SECONDS] COMMAND [args...]\n"
+    "                 [--timeout SECONDS] [--tls_ca FILE [--tls_cert FILE --tls_key FILE]\n"
+    "                 [--tls_server_name NAME]] COMMAND [args...]\n"
     "commands (each has --help):\n"
     "  import FILE -o OUT.json      import a motion file via the extractor\n"
     "  extract CLIP --annotations A.json -o OUT.json  track a cartoon clip\n"
@@ -32,7 +34,12 @@ constexpr char kUsage[] =
     "  character put|list|show|delete  characters stored in the renderer\n"
     "  demo [--out DIR]             the whole pipeline on the sample library\n"
     "service addresses: env TOONSTYLE_EXTRACTOR, TOONSTYLE_MODEL,\n"
-    "TOONSTYLE_RENDERER; defaults 127.0.0.1:50051, :50052, :50053.\n";
+    "TOONSTYLE_RENDERER; defaults 127.0.0.1:50051, :50052, :50053.\n"
+    "TLS (services started with --tls_cert): --tls_ca FILE is the PEM CA that\n"
+    "signed the services' certificates (env TOONSTYLE_TLS_CA); --tls_cert and\n"
+    "--tls_key add a client certificate (mTLS, services with --tls_client_ca);\n"
+    "--tls_server_name NAME is the name to check instead of the address's host.\n"
+    "Without --tls_ca the channels are plaintext.\n";
 
 std::string EnvOr(const char* name, const std::string& def) {
   const char* v = std::getenv(name);
@@ -47,6 +54,7 @@ int main(int argc, char** argv) {
   ep.extractor = EnvOr("TOONSTYLE_EXTRACTOR", ep.extractor);
   ep.model = EnvOr("TOONSTYLE_MODEL", ep.model);
   ep.renderer = EnvOr("TOONSTYLE_RENDERER", ep.renderer);
+  std::string tls_ca = EnvOr("TOONSTYLE_TLS_CA", ""), tls_cert, tls_key, tls_server_name;
   std::vector<std::string> args(argv + 1, argv + argc);
   size_t i = 0;
   for (; i < args.size(); ++i) {
@@ -72,6 +80,14 @@ int main(int argc, char** argv) {
       ep.model = value;
     } else if (name == "renderer") {
       ep.renderer = value;
+    } else if (name == "tls_ca") {
+      tls_ca = value;
+    } else if (name == "tls_cert") {
+      tls_cert = value;
+    } else if (name == "tls_key") {
+      tls_key = value;
+    } else if (name == "tls_server_name") {
+      tls_server_name = value;
     } else if (name == "timeout") {
       char* end = nullptr;
       ep.timeout_s = std::strtod(value.c_str(), &end);
@@ -85,6 +101,12 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  auto security = LoadChannelSecurity(tls_ca, tls_cert, tls_key, tls_server_name);
+  if (!security.ok()) {
+    std::cerr << "toonstyle: " << security.status().message() << "\n";
+    return 2;
+  }
+  ep.security = *std::move(security);
   if (i >= args.size()) {
     std::cerr << "toonstyle: no command given\n\n" << kUsage;
     return 2;
