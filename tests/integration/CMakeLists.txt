@@ -47,3 +47,17 @@ target_compile_definitions(toonstyle_state_integration_test PRIVATE
   TOONSTYLE_CLI_BIN="$<TARGET_FILE:toonstyle>")
 add_dependencies(toonstyle_state_integration_test
   toonstyle-extractor toonstyle-model toonstyle-renderer toonstyle)
+
+# Issue 10, TLS: every service with --tls_cert/--tls_key and mTLS, the
+# loopback rule, bad certificate files, the CLI's --tls_* flags
+# (certificates made at test time with the openssl command).
+toonstyle_add_test(toonstyle_tls_integration_test
+  SOURCES tls_test.cc cluster.cc
+  DEPS toonstyle::proto toonstyle::service_common)
+target_compile_definitions(toonstyle_tls_integration_test PRIVATE
+  TOONSTYLE_EXTRACTOR_BIN="$<TARGET_FILE:toonstyle-extractor>"
+  TOONSTYLE_MODEL_BIN="$<TARGET_FILE:toonstyle-model>"
+  TOONSTYLE_RENDERER_BIN="$<TARGET_FILE:toonstyle-renderer>"
+  TOONSTYLE_CLI_BIN="$<TARGET_FILE:toonstyle>")
+add_dependencies(toonstyle_tls_integration_test
+  toonstyle-extractor toonstyle-model toonstyle-renderer toonstyle)

@@ -105,6 +105,7 @@ bool ServiceCluster::Start(std::string* error, double timeout_s) {
     }
     // The renderer's character store lives beside the model repository.
     if (p.name == "renderer") argv.push_back("--data_dir=" + data_dir().string());
+    argv.insert(argv.end(), extra_flags_.begin(), extra_flags_.end());
     p.pid = Spawn(argv, {}, p.log);
   }
   const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
@@ -188,8 +189,10 @@ std::shared_ptr<grpc::Channel> ServiceCluster::Channel(const std::string& name) 
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(256 * 1024 * 1024);
   args.SetMaxSendMessageSize(256 * 1024 * 1024);
-  return grpc::CreateCustomChannel(service(name).address,
-                                   grpc::InsecureChannelCredentials(), args);
+  if (!server_name_.empty()) args.SetSslTargetNameOverride(server_name_);
+  return grpc::CreateCustomChannel(
+      service(name).address,
+      credentials_ ? credentials_ : grpc::InsecureChannelCredentials(), args);
 }
 
 std::vector<std::string> ServiceCluster::ClientEnv() const {

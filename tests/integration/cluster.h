@@ -46,6 +46,16 @@ class ServiceCluster {
   // "SERVING", "NOT_SERVING", ... or the RPC error.
   std::string Health(const std::string& name, const std::string& service = "") const;
 
+  // Extra flags for every service on its next Start (e.g. --tls_cert=...).
+  void SetServiceFlags(std::vector<std::string> flags) { extra_flags_ = std::move(flags); }
+  // Credentials for Channel() and Health() (default: plaintext), and the
+  // name the server certificate is checked against when not the address.
+  void SetChannelCredentials(std::shared_ptr<grpc::ChannelCredentials> credentials,
+                             std::string server_name = "") {
+    credentials_ = std::move(credentials);
+    server_name_ = std::move(server_name);
+  }
+
   const ServiceProcess& service(const std::string& name) const;
   std::shared_ptr<grpc::Channel> Channel(const std::string& name) const;
   const std::filesystem::path& work() const { return work_; }
@@ -57,6 +67,9 @@ class ServiceCluster {
  private:
   std::filesystem::path work_;
   std::vector<ServiceProcess> procs_;
+  std::vector<std::string> extra_flags_;
+  std::shared_ptr<grpc::ChannelCredentials> credentials_;
+  std::string server_name_;
 };
 
 struct CommandResult {
