@@ -52,8 +52,13 @@ def _die_with_parent():
 
 
 class Cluster:
-    def __init__(self, work):
+    """flags: extra flags for every service (e.g. --tls_cert=...);
+    client_kwargs: what client() passes to toonstyle.Client (e.g. ca_file)."""
+
+    def __init__(self, work, flags=(), client_kwargs=None):
         self.work = work
+        self.flags = list(flags)
+        self.client_kwargs = dict(client_kwargs or {})
         self.data_dir = os.path.join(work, "data")
         self.procs = {}
         self.addresses = {}
@@ -74,6 +79,7 @@ class Cluster:
                 argv.append(f"--data_dir={self.data_dir}")
             if name == "model":
                 argv.append("--training_threads=2")
+            argv += self.flags
             log = open(os.path.join(self.work, f"{name}.log"), "wb")
             self.procs[name] = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT,
                                                 stdin=subprocess.DEVNULL,
@@ -104,7 +110,7 @@ class Cluster:
 
     def client(self, **kwargs):
         return toonstyle.Client(self.addresses["extractor"], self.addresses["model"],
-                                self.addresses["renderer"], **kwargs)
+                                self.addresses["renderer"], **{**self.client_kwargs, **kwargs})
 
     def log(self, name):
         try:

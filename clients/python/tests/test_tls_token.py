@@ -1,6 +1,7 @@
-"""TLS (CA file) and bearer tokens, against a stand-in ModelService in this
-process: the toonstyle services do not check tokens or serve TLS yet, so
-this server does, to show what the client sends and how it connects."""
+"""TLS (CA file) and bearer tokens. Tokens against a stand-in ModelService
+in this process (the toonstyle services do not check tokens yet), to show
+what the client sends; TLS also against the real services started with
+--tls_cert/--tls_key."""
 
 import subprocess
 from concurrent import futures
@@ -9,6 +10,7 @@ import grpc
 import pytest
 
 import toonstyle
+from conftest import Cluster
 from toonstyle.v1 import model_pb2, model_pb2_grpc
 
 
@@ -90,3 +92,28 @@ def test_option_mistakes_are_refused_before_connecting(tmp_path):
     empty.write_text("\n")
     with pytest.raises(ValueError, match="empty token"):
         toonstyle.Client(token_file=str(empty))
+
+
+def test_tls_against_the_real_services(tmp_path):
+    d = tmp_path
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "1",
+                    "-subj", "/CN=localhost",
+                    "-addext", "subjectAltName=IP:127.0.0.1,DNS:localhost",
+                    "-keyout", str(d / "key.pem"), "-out", str(d / "cert.pem")],
+                   check=True, capture_output=True)
+    cluster = Cluster(str(d / "cluster"),
+                      flags=[f"--tls_cert={d / 'cert.pem'}", f"--tls_key={d / 'key.pem'}"],
+                      client_kwargs={"ca_file": str(d / "cert.pem"), "timeout": 5})
+    cluster.start()
+    try:
+        with cluster.client() as c:
+            assert c.health("renderer") == "SERVING"
+            assert c.list_models() == []
+        with toonstyle.Client(cluster.addresses["extractor"], cluster.addresses["model"],
+                              cluster.addresses["renderer"], timeout=2) as c:
+            with pytest.raises(toonstyle.ServiceError) as info:
+                c.list_models()
+            assert info.value.code == grpc.StatusCode.UNAVAILABLE
+    finally:
+        codes = cluster.stop()
+    assert all(code == 0 for code in codes.values()), f"services exited with {codes}"
