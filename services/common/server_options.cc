@@ -92,6 +92,9 @@ absl::StatusOr<ParsedServerFlags> ParseServerFlags(
       o.insecure = true;
       continue;
     }
+    if (name.rfind("insecure=", 0) == 0) {
+      return absl::InvalidArgumentError("flag --insecure takes no value");
+    }
     static constexpr absl::string_view kFlags[] = {
         "address", "max_message_mb", "grace_ms", "threads", "port_file",
         "log_level", "tls_cert", "tls_key", "tls_client_ca"};

@@ -226,6 +226,8 @@ TEST(ServerFlags, TlsFlagsAndTheLoopbackRule) {
   EXPECT_THAT(std::string(cert_alone.status().message()), HasSubstr("--tls_cert needs --tls_key"));
   auto ca_alone = ParseServerFlags("x", 1, {"--tls_client_ca=ca.pem"}, env);
   EXPECT_THAT(std::string(ca_alone.status().message()), HasSubstr("--tls_client_ca needs"));
+  auto valued = ParseServerFlags("x", 1, {"--insecure=false"}, env);
+  EXPECT_THAT(std::string(valued.status().message()), HasSubstr("--insecure takes no value"));
   auto empty = ParseServerFlags("x", 1, {"--tls_cert="}, env);
   EXPECT_THAT(std::string(empty.status().message()), HasSubstr("--tls_cert: empty path"));
 }
