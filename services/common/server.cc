@@ -70,9 +70,17 @@ void ShutdownWhenIdle(grpc::Server* server, const std::atomic<int>& calls,
   });
   // Let Shutdown stop accepting calls first (cancel_all_calls is meant for
   // after it; before, it would only drop connections that then reconnect).
+  // A call is counted once its request has arrived whole (the sync server
+  // starts the handler then), so a large request still on the wire at the
+  // signal is not counted yet: the count must stay at zero for kSettle
+  // before the idle connections are closed.
+  constexpr auto kSettle = std::chrono::milliseconds(250);
   std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  auto idle_since = std::chrono::steady_clock::now();
   while (!done && std::chrono::system_clock::now() < deadline) {
-    if (calls.load() == 0) {
+    if (calls.load() != 0) {
+      idle_since = std::chrono::steady_clock::now();
+    } else if (std::chrono::steady_clock::now() - idle_since >= kSettle) {
       grpc_server_cancel_all_calls(server->c_server());
       break;
     }
