@@ -73,9 +73,14 @@ std::string ReadAll(const std::filesystem::path& p) {
 ServiceCluster::ServiceCluster(std::filesystem::path work) : work_(std::move(work)) {
   std::filesystem::remove_all(work_);
   std::filesystem::create_directories(work_);
-  procs_ = {{"extractor", TOONSTYLE_EXTRACTOR_BIN},
-            {"model", TOONSTYLE_MODEL_BIN},
-            {"renderer", TOONSTYLE_RENDERER_BIN}};
+  for (const auto& [name, binary] : {std::pair{"extractor", TOONSTYLE_EXTRACTOR_BIN},
+                                     std::pair{"model", TOONSTYLE_MODEL_BIN},
+                                     std::pair{"renderer", TOONSTYLE_RENDERER_BIN}}) {
+    ServiceProcess p;
+    p.name = name;
+    p.binary = binary;
+    procs_.push_back(std::move(p));
+  }
 }
 
 ServiceCluster::~ServiceCluster() {

@@ -78,7 +78,9 @@ TEST(EvalQuick, BandaiTableHasEveryMethodAndCopyIsTheSanityRow) {
   // Files.
   for (const char* f : {"results.csv", "per_style.csv", "metrics_vs_rank.png", "style_bars.png"}) {
     EXPECT_TRUE(fs::exists(out / f)) << f;
-    if (fs::exists(out / f)) EXPECT_GT(fs::file_size(out / f), 100u) << f;
+    if (fs::exists(out / f)) {
+      EXPECT_GT(fs::file_size(out / f), 100u) << f;
+    }
   }
   std::vector<std::string> header;
   const auto rows = ReadResults(out / "results.csv", &header);

@@ -212,7 +212,9 @@ TEST(Mp4, DecodedFramesMatchTheSourceAndPresetsChangeTheEncoder) {
       EXPECT_LT(cv::mean(diff)[0] + cv::mean(diff)[1] + cv::mean(diff)[2], 3 * 6.0) << preset << " frame " << i;
     }
   }
-  if (codec == "avc1") EXPECT_NE(sizes[0], sizes[1]) << "presets must reach x264";
+  if (codec == "avc1") {
+    EXPECT_NE(sizes[0], sizes[1]) << "presets must reach x264";
+  }
 }
 
 TEST(Mp4, BadEncoderOptionsAreRefusedByName) {
