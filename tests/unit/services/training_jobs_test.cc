@@ -10,6 +10,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <chrono>
 #include <thread>
 
 #include "core/store/dataset_store.h"
@@ -63,6 +64,18 @@ class TrainingJobsTest : public ::testing::Test {
       if (!snap.ok() || snap->terminal()) return snap.ok() ? *snap : JobSnapshot{};
     }
   }
+  // The job's row once it is terminal: the row is written just after the
+  // job's snapshot turns terminal (a few microseconds later), so a reader
+  // right after WaitTerminal may still see "running"; waits up to 5 s.
+  absl::StatusOr<store::JobRecord> StoredWhenTerminal(const std::string& id) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    for (;;) {
+      absl::StatusOr<store::JobRecord> row = store_->jobs().GetJob(id);
+      if (!row.ok() || std::chrono::steady_clock::now() > until) return row;
+      if (row->state != store::JobState::kQueued && row->state != store::JobState::kRunning) return row;
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  }
   static nnsf::IterationRecord Point(int iteration, double objective) {
     nnsf::IterationRecord r;
     r.iteration = iteration;
@@ -87,7 +100,7 @@ TEST_F(TrainingJobsTest, FinishedJobsAreStoredAndOutliveTheirTrainingJobs) {
     EXPECT_FALSE(started->created_at.empty());
     const JobSnapshot done = WaitTerminal(*jobs, first_id);
     EXPECT_EQ(done.state, JobState::kSucceeded) << done.message;
-    auto row = store_->jobs().GetJob(first_id);
+    auto row = StoredWhenTerminal(first_id);
     ASSERT_TRUE(row.ok()) << row.status();
     EXPECT_EQ(row->state, store::JobState::kSucceeded);
     EXPECT_EQ(row->version, 7);
@@ -121,7 +134,7 @@ TEST_F(TrainingJobsTest, FinishedJobsAreStoredAndOutliveTheirTrainingJobs) {
   ASSERT_EQ(list->size(), 2u);
   EXPECT_EQ((*list)[0].id, first_id);
   EXPECT_EQ((*list)[1].state, JobState::kFailed);
-  EXPECT_EQ(store_->jobs().GetJob(second->id)->message, "boom");
+  EXPECT_EQ(StoredWhenTerminal(second->id)->message, "boom");
 }
 
 TEST_F(TrainingJobsTest, ProgressIsWrittenWhileRunningAndShutdownCancels) {
@@ -179,7 +192,7 @@ TEST_F(TrainingJobsTest, CancelOfAQueuedJobIsStoredAndItNeverRuns) {
   EXPECT_EQ(cancelled->state, JobState::kCancelled);
   release = true;
   EXPECT_EQ(WaitTerminal(*jobs, first->id).state, JobState::kSucceeded);
-  EXPECT_EQ(store_->jobs().GetJob(second->id)->state, store::JobState::kCancelled);
+  EXPECT_EQ(StoredWhenTerminal(second->id)->state, store::JobState::kCancelled);
   jobs->Shutdown();
   EXPECT_EQ(runs.load(), 1);
 }
