@@ -12,6 +12,8 @@
 #include <sstream>
 #include <thread>
 
+#include <gtest/gtest.h>
+
 #include "grpc/health/v1/health.grpc.pb.h"
 
 namespace toonstyle::testing {
@@ -227,6 +229,35 @@ CommandResult RunCommand(const std::vector<std::string>& argv,
   r.output = ReadAll(log);
   std::filesystem::remove(log);
   return r;
+}
+
+std::filesystem::path WorkDir(const std::string& name) {
+  return std::filesystem::temp_directory_path() /
+         ("toonstyle_it_" + name + "_" + std::to_string(getpid()));
+}
+
+bool Terminal(const v1::Job& job) {
+  return job.state() == v1::JOB_STATE_SUCCEEDED || job.state() == v1::JOB_STATE_FAILED ||
+         job.state() == v1::JOB_STATE_CANCELLED;
+}
+
+v1::Job GetJob(v1::ModelService::Stub* model, const std::string& id) {
+  v1::GetJobRequest req;
+  req.set_id(id);
+  v1::Job job;
+  const grpc::Status st = Call(&v1::ModelService::Stub::GetJob, model, req, &job);
+  EXPECT_TRUE(st.ok()) << id << ": " << st.error_message();
+  return job;
+}
+
+v1::Job WaitForJob(v1::ModelService::Stub* model, const std::string& id) {
+  v1::Job job;
+  for (int i = 0; i < 1200; ++i) {
+    job = GetJob(model, id);
+    if (Terminal(job)) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return job;
 }
 
 }  // namespace toonstyle::testing

@@ -7,6 +7,7 @@
 
 #include <sys/types.h>
 
+#include <chrono>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -14,6 +15,8 @@
 #include <vector>
 
 #include <grpcpp/grpcpp.h>
+
+#include "toonstyle/v1/model.grpc.pb.h"
 
 namespace toonstyle::testing {
 
@@ -76,6 +79,26 @@ struct CommandResult {
   int exit_code = -1;
   std::string output;  // stdout and stderr together
 };
+
+// A fresh-per-process scratch folder for one test:
+// <temp>/toonstyle_it_<name>_<pid> (names are unique across the tests).
+std::filesystem::path WorkDir(const std::string& name);
+
+// A unary call with a 30 s deadline.
+template <typename Stub, typename Req, typename Resp>
+grpc::Status Call(grpc::Status (Stub::*method)(grpc::ClientContext*, const Req&, Resp*),
+                  Stub* stub, const Req& req, Resp* resp) {
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  return (stub->*method)(&ctx, req, resp);
+}
+
+// True for SUCCEEDED, FAILED and CANCELLED.
+bool Terminal(const v1::Job& job);
+// GetJob; a failed call is a test failure (the returned job is then empty).
+v1::Job GetJob(v1::ModelService::Stub* model, const std::string& id);
+// The job once terminal (GetJob every 100 ms, at most 120 s).
+v1::Job WaitForJob(v1::ModelService::Stub* model, const std::string& id);
 
 // Runs argv with extra environment entries ("K=V"), capturing output.
 CommandResult RunCommand(const std::vector<std::string>& argv,

@@ -33,10 +33,6 @@ using Clock = std::chrono::steady_clock;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-fs::path WorkDir(const std::string& name) {
-  return fs::temp_directory_path() / ("toonstyle_it_" + name + "_" + std::to_string(getpid()));
-}
-
 struct Stubs {
   std::unique_ptr<v1::Extractor::Stub> extractor;
   std::unique_ptr<v1::ModelService::Stub> model;

@@ -30,11 +30,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path WorkDir(const std::string& name) {
-  return fs::temp_directory_path() /
-         ("toonstyle_it_" + name + "_" + std::to_string(getpid()));
-}
-
 int CountVideoFrames(const fs::path& file) {
   cv::VideoCapture cap(file.string());
   if (!cap.isOpened()) return -1;
@@ -266,14 +261,6 @@ TEST(ServicesEndToEnd, DemoRunsOnGeneratedSampleData) {
   ExpectCleanStop(cluster);
 }
 
-template <typename Stub, typename Req, typename Resp>
-grpc::Status Call(grpc::Status (Stub::*method)(grpc::ClientContext*, const Req&, Resp*),
-                  Stub* stub, const Req& req, Resp* resp) {
-  grpc::ClientContext ctx;
-  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
-  return (stub->*method)(&ctx, req, resp);
-}
-
 TEST(ServicesEndToEnd, BadRequestsGetClearErrorsAndServicesStayUp) {
   ServiceCluster cluster(WorkDir("bad"));
   std::string error;
@@ -375,22 +362,6 @@ TEST(ServicesEndToEnd, BadRequestsGetClearErrorsAndServicesStayUp) {
     EXPECT_EQ(cluster.Health(s), "SERVING") << s;
   }
   ExpectCleanStop(cluster);
-}
-
-v1::Job WaitForJob(v1::ModelService::Stub* model, const std::string& id) {
-  v1::Job job;
-  for (int i = 0; i < 1200; ++i) {
-    v1::GetJobRequest req;
-    req.set_id(id);
-    auto st = Call(&v1::ModelService::Stub::GetJob, model, req, &job);
-    EXPECT_TRUE(st.ok()) << st.error_message();
-    if (job.state() == v1::JOB_STATE_SUCCEEDED || job.state() == v1::JOB_STATE_FAILED ||
-        job.state() == v1::JOB_STATE_CANCELLED) {
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  return job;
 }
 
 TEST(ServicesEndToEnd, JobsOutliveWatchersAndCorruptVersionsAreRefused) {

@@ -30,43 +30,6 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-fs::path WorkDir(const std::string& name) {
-  return fs::temp_directory_path() /
-         ("toonstyle_state_" + name + "_" + std::to_string(getpid()));
-}
-
-template <typename Stub, typename Req, typename Resp>
-grpc::Status Call(grpc::Status (Stub::*method)(grpc::ClientContext*, const Req&, Resp*),
-                  Stub* stub, const Req& req, Resp* resp) {
-  grpc::ClientContext ctx;
-  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
-  return (stub->*method)(&ctx, req, resp);
-}
-
-v1::Job GetJob(v1::ModelService::Stub* model, const std::string& id) {
-  v1::GetJobRequest req;
-  req.set_id(id);
-  v1::Job job;
-  const grpc::Status st = Call(&v1::ModelService::Stub::GetJob, model, req, &job);
-  EXPECT_TRUE(st.ok()) << id << ": " << st.error_message();
-  return job;
-}
-
-bool Terminal(const v1::Job& job) {
-  return job.state() == v1::JOB_STATE_SUCCEEDED || job.state() == v1::JOB_STATE_FAILED ||
-         job.state() == v1::JOB_STATE_CANCELLED;
-}
-
-v1::Job WaitForJob(v1::ModelService::Stub* model, const std::string& id) {
-  v1::Job job;
-  for (int i = 0; i < 1200; ++i) {
-    job = GetJob(model, id);
-    if (Terminal(job)) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  return job;
-}
-
 void AddSampleDataset(v1::ModelService::Stub* model) {
   v1::AddSequencesRequest add;
   add.set_dataset("sample");

@@ -23,11 +23,6 @@ namespace fs = std::filesystem;
 
 constexpr double kStartTimeoutS = 30;
 
-fs::path WorkDir(const std::string& name) {
-  return fs::temp_directory_path() /
-         ("toonstyle_tls_" + name + "_" + std::to_string(getpid()));
-}
-
 std::string ReadFile(const fs::path& p) {
   std::ifstream in(p);
   std::stringstream ss;
